@@ -18,11 +18,11 @@ def as_vector(x, name: str, size: int | None = None) -> np.ndarray:
     Raises:
         InputError: wrong shape or non-finite entries.
     """
-    arr = np.asarray(x, dtype=float)
+    arr = x if type(x) is np.ndarray and x.dtype == np.float64 else np.asarray(x, dtype=float)
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
         want = f"({size},)" if size is not None else "a 1-D array"
         raise InputError(f"{name} has shape {arr.shape} but should be {want}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError(f"{name} contains NaN or inf: {arr}")
     return arr
 

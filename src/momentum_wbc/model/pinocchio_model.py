@@ -1,0 +1,330 @@
+"""Pinocchio implementation of :class:`~momentum_wbc.model.base.RobotModel`.
+
+One :meth:`PinocchioRobot.update` per control tick computes every rigid-body quantity the observer, the planner
+and the WBC need, each once:
+
+* ``computeAllTerms``: mass matrix (armature included), nonlinear effects, gravity, joint Jacobians, CoM and
+  its Jacobian, centroidal map;
+* ``computeCoriolisMatrix``: the Coriolis matrix ``C`` with ``dM/dt = C + C^T`` (the property of eq 7);
+* ``computeCentroidalMapTimeVariation``: ``dAg/dt``, whose linear rows give ``dJ_com/dt`` for ``dT/dt``;
+* ``forwardKinematics(q, v, 0)``: point accelerations at zero generalized acceleration (the ``Jdot v`` terms).
+
+CoM coordinates (paper eq 3): ``nu = T v = [xdot_c, omega_c, qdot]`` with
+
+.. math::
+
+    T = \\begin{bmatrix} J_{com,b} & J_{com,j} \\\\ [0 \\; R] & 0 \\\\ 0 & I \\end{bmatrix},
+
+where ``J_com`` is the CoM Jacobian (world frame) and ``R`` the base rotation, so that ``omega_c`` is the base
+angular velocity in world axes. Eq 4 follows as ``M_c = T^-T M T^-1``,
+``C_c = T^-T (C - M T^-1 dT/dt) T^-1`` and ``G_c = T^-T g = [m g_vec, 0, 0]`` (gravity acts on the CoM rows only).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .._validation import as_vector
+from ..exceptions import FrameNotFound, InputError, JointNotFound
+from .base import FEET, RobotConfig
+
+LOGGER = logging.getLogger(__name__)
+
+#: Relative tolerance on the quaternion norm of ``q[3:7]`` (larger errors raise, smaller are normalized).
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+CONTACT_SUFFIX = "_contact"
+
+
+def contact_frame_name(model: pin.Model, point_name: str) -> str:
+    """Name of the frame :func:`build_pinocchio_model` added for a contact point (suffixed if taken)."""
+    suffixed = f"{point_name}{CONTACT_SUFFIX}"
+    return suffixed if model.existFrame(suffixed) else point_name
+
+
+def build_pinocchio_model(config: RobotConfig) -> pin.Model:
+    """Build the floating-base leg model of a robot from its URDF.
+
+    Joints not in ``config.leg_joints`` are locked at ``config.locked_joints`` (default 0) with
+    ``pinocchio.buildReducedModel``, so their masses stay in the model as rigid parts of their parent. Contact
+    point frames are added to the foot frames. Armature is set from the config.
+
+    Raises:
+        JointNotFound: a leg or locked joint is not in the URDF.
+        FrameNotFound: a foot frame is not in the URDF.
+    """
+    full = pin.buildModelFromUrdf(config.urdf_path, pin.JointModelFreeFlyer())
+    names = list(full.names)
+    for jn in list(config.leg_joints) + list(config.locked_joints):
+        if jn not in names:
+            raise JointNotFound(jn, names[2:])
+    lock_ids = []
+    q_ref = pin.neutral(full)
+    for jid in range(2, full.njoints):
+        name = full.names[jid]
+        if name in config.leg_joints:
+            continue
+        lock_ids.append(jid)
+        if full.joints[jid].nq == 1:
+            q_ref[full.joints[jid].idx_q] = config.locked_joints.get(name, 0.0)
+    model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
+    # Joint order in the reduced model follows the URDF tree; the config order is mapped by name elsewhere.
+    for foot in FEET:
+        fname = config.foot_frames[foot]
+        if not model.existFrame(fname):
+            raise FrameNotFound(fname, [f.name for f in model.frames])
+    for cp in config.contact_points:
+        foot_id = model.getFrameId(config.foot_frames[cp.foot])
+        foot_frame = model.frames[foot_id]
+        placement = foot_frame.placement * pin.SE3(np.eye(3), np.asarray(cp.offset, dtype=float))
+        name = cp.name if not model.existFrame(cp.name) else f"{cp.name}{CONTACT_SUFFIX}"
+        model.addFrame(pin.Frame(name, foot_frame.parentJoint, foot_id, placement, pin.FrameType.OP_FRAME))
+    arm = np.broadcast_to(np.asarray(config.armature, dtype=float), (len(config.leg_joints),))
+    armature = np.zeros(model.nv)
+    for k, jn in enumerate(config.leg_joints):
+        armature[model.joints[model.getJointId(jn)].idx_v] = arm[k]
+    model.armature = armature
+    if model.nv - 6 != len(config.leg_joints):
+        raise InputError(f"config.leg_joints has {len(config.leg_joints)} joints but the model has {model.nv - 6}")
+    return model
+
+
+class PinocchioRobot:
+    """Floating-base biped on Pinocchio: the library's default :class:`RobotModel`.
+
+    The velocity ordering is Pinocchio's: ``v = [v_base, omega_base, qdot]`` with base quantities in the base
+    frame and ``qdot`` in the model's (URDF tree) joint order, listed in :attr:`joint_names`; per-joint config
+    arrays given in ``config.leg_joints`` order are permuted to it once, here.
+
+    Args:
+        config: the robot's :class:`RobotConfig`.
+
+    Attributes:
+        model, data: the Pinocchio model and data.
+        point_names: contact point names in the order of ``point_*`` arrays.
+        point_foot: foot index (0 right, 1 left) of each point.
+        joint_names: leg joints in the order of ``qdot``.
+    """
+
+    def __init__(self, config: RobotConfig):
+        self.config = config
+        self.model = build_pinocchio_model(config)
+        self.data = self.model.createData()
+        self.nq, self.nv = self.model.nq, self.model.nv
+        self.nj = self.nv - 6
+        #: Leg joint names in the model's (tree) order, which is the order of qdot, tau and every joint array here.
+        self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
+        if sorted(self.joint_names) != sorted(config.leg_joints):
+            raise InputError(f"model joints {self.joint_names} differ from config.leg_joints {config.leg_joints}")
+        #: ``perm[k]`` is the position in ``config.leg_joints`` of model joint ``k``.
+        self.config_to_model = np.array([list(config.leg_joints).index(j) for j in self.joint_names], dtype=int)
+        self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
+        self.gravity_vector = np.array(self.model.gravity.linear)
+        self.point_names = [cp.name for cp in config.contact_points]
+        self.point_frame_ids = [self.model.getFrameId(contact_frame_name(self.model, cp.name)) for cp in
+                                config.contact_points]
+        self.point_foot = [FEET.index(cp.foot) for cp in config.contact_points]
+        self.point_foot = np.array(self.point_foot, dtype=int)
+        self.n_points = len(self.point_names)
+        self.foot_frame_ids = [self.model.getFrameId(config.foot_frames[f]) for f in FEET]
+        self.foot_point_index = [np.flatnonzero(self.point_foot == k) for k in range(2)]
+        if config.torque_limits is None:
+            self.torque_limits = np.array(self.model.effortLimit[6:])
+        else:
+            self.torque_limits = self.to_model_order(config.torque_limits, "config.torque_limits")
+        self.damping = self.to_model_order(config.damping, "config.damping")
+        self.stand_posture = (
+            None if config.stand_posture is None
+            else self.to_model_order(config.stand_posture, "config.stand_posture")
+        )
+        self.coupled_torque_limits = None
+        if config.coupled_torque_limits is not None:
+            G, h = config.coupled_torque_limits
+            G = np.asarray(G, dtype=float)
+            self.coupled_torque_limits = (G[:, self.config_to_model], np.asarray(h, dtype=float))
+        self.q_lower = np.array(self.model.lowerPositionLimit[7:])
+        self.q_upper = np.array(self.model.upperPositionLimit[7:])
+        self._alloc()
+
+    # ------------------------------------------------------------------ allocation
+    def _alloc(self) -> None:
+        nv, n_p = self.nv, self.n_points
+        self.q = pin.neutral(self.model)
+        self.v = np.zeros(nv)
+        self.M = np.zeros((nv, nv))
+        self.nle = np.zeros(nv)
+        self.gravity = np.zeros(nv)
+        self.C = np.zeros((nv, nv))
+        self.R_base = np.eye(3)
+        self.com = np.zeros(3)
+        self.vcom = np.zeros(3)
+        self.hg = np.zeros(6)
+        self.T = np.eye(nv)
+        self.T_inv = np.eye(nv)
+        self.Tdot = np.zeros((nv, nv))
+        self.nu = np.zeros(nv)
+        self.M_c = np.zeros((nv, nv))
+        self.C_c = np.zeros((nv, nv))
+        self.h_c = np.zeros(nv)
+        self.point_pos = np.zeros((n_p, 3))
+        self.point_jac = np.zeros((n_p, 3, nv))
+        self.point_jac_c = np.zeros((n_p, 3, nv))
+        self.point_drift = np.zeros((n_p, 3))
+        self.point_drift_c = np.zeros((n_p, 3))
+        self.foot_pos = np.zeros((2, 3))
+        self.foot_rot = np.zeros((2, 3, 3))
+        self.foot_jac = np.zeros((2, 6, nv))
+        self._zero_a = np.zeros(nv)
+        self._tril = np.tril_indices(nv, -1)
+
+    # ------------------------------------------------------------------ input checks
+    def check_state(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """Validate ``q`` (nq) and ``v`` (nv); normalize a near-unit quaternion.
+
+        Raises:
+            InputError: wrong size, non-finite entries, or a quaternion norm off by more than
+                :data:`QUATERNION_NORM_TOLERANCE`.
+        """
+        q = as_vector(q, "q", self.nq)
+        v = as_vector(v, "v", self.nv)
+        norm = math.sqrt(float(q[3:7] @ q[3:7]))
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise InputError(f"q[3:7] is the base quaternion (x, y, z, w) and must be unit; its norm is {norm}")
+        if norm != 1.0:
+            q = q.copy()
+            q[3:7] /= norm
+        return q, v
+
+    # ------------------------------------------------------------------ the tick
+    def update(self, q, v) -> None:
+        """Recompute all quantities at ``(q, v)`` (see the module docstring for the list).
+
+        Args:
+            q: configuration (nq), Pinocchio order, xyzw quaternion.
+            v: velocity (nv), base twist in the base frame.
+        """
+        q, v = self.check_state(q, v)
+        model, data = self.model, self.data
+        self.q[:] = q
+        self.v[:] = v
+        pin.computeAllTerms(model, data, q, v)
+        pin.computeCoriolisMatrix(model, data, q, v)
+        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        M = self.M
+        M[:] = data.M  # upper triangle filled by crba
+        M[self._tril] = M.T[self._tril]
+        self.nle[:] = data.nle
+        self.gravity[:] = data.g
+        self.C[:] = data.C
+        self.com[:] = data.com[0]
+        self.vcom[:] = data.vcom[0]
+        self.hg[:3] = data.hg.linear
+        self.hg[3:] = data.hg.angular
+        R = data.oMi[1].rotation
+        self.R_base[:] = R
+        self._update_com_coordinates(v)
+        # Point and foot kinematics: second-order FK at zero acceleration gives Jdot v.
+        pin.forwardKinematics(model, data, q, v, self._zero_a)
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k, fid in enumerate(self.point_frame_ids):
+            placement = pin.updateFramePlacement(model, data, fid)
+            self.point_pos[k] = placement.translation
+            self.point_jac[k] = pin.getFrameJacobian(model, data, fid, lwa)[:3]
+            self.point_drift[k] = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
+        for k, fid in enumerate(self.foot_frame_ids):
+            placement = pin.updateFramePlacement(model, data, fid)
+            self.foot_pos[k] = placement.translation
+            self.foot_rot[k] = placement.rotation
+            self.foot_jac[k] = pin.getFrameJacobian(model, data, fid, lwa)
+        # CoM coordinates: J_c = J T^-1 and drift at nu_dot = 0: Jdot v - J T^-1 Tdot v.
+        nv = self.nv
+        jac_flat = self.point_jac.reshape(-1, nv)
+        np.matmul(jac_flat, self.T_inv, out=self.point_jac_c.reshape(-1, nv))
+        w = self.T_inv @ (self.Tdot @ v)
+        self.point_drift_c.reshape(-1)[:] = self.point_drift.reshape(-1) - jac_flat @ w
+
+    def _update_com_coordinates(self, v: np.ndarray) -> None:
+        """Eq 3-4: T, T^-1, dT/dt, nu, M_c, C_c and h_c from the quantities already computed."""
+        data = self.data
+        R = self.R_base
+        inv_m = 1.0 / self.mass
+        T, Td, Ti = self.T, self.Tdot, self.T_inv
+        T[:3] = data.Ag[:3]
+        T[:3] *= inv_m  # linear centroidal momentum = m v_com, so J_com = Ag[:3] / m
+        T[3:6, 3:6] = R
+        Td[:3] = data.dAg[:3]
+        Td[:3] *= inv_m
+        wx, wy, wz = v[3], v[4], v[5]
+        Td[3:6, 3:6] = R @ np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
+        # Block inverse: T = [[A, B], [0, I]], A = [[R, X], [0, R]], A^-1 = [[R^T, -R^T X R^T], [0, R^T]].
+        Rt = R.T
+        Ti[:3, :3] = Rt
+        Ti[3:6, 3:6] = Rt
+        Ti[:3, 3:6] = -(Rt @ T[:3, 3:6] @ Rt)
+        Ti[:3, 6:] = -(Rt @ T[:3, 6:])
+        # rows 3:6 of -A^-1 B are zero since B has zero angular rows; T_inv[6:, 6:] = I is set once.
+        np.matmul(T, v, out=self.nu)
+        MTi = self.M @ Ti
+        TiT = Ti.T
+        np.matmul(TiT, MTi, out=self.M_c)
+        MTiTd = MTi @ Td
+        np.matmul(TiT, (self.C - MTiTd) @ Ti, out=self.C_c)
+        np.matmul(TiT, self.nle - MTiTd @ v, out=self.h_c)
+
+    # ------------------------------------------------------------------ helpers
+    def contact_jacobian(self, mask, com_coordinates: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Stack the point Jacobians and drifts of the points selected by ``mask``.
+
+        Args:
+            mask: boolean array (n_points) of the selected points.
+            com_coordinates: CoM coordinates (``J T^-1``) if True, else Pinocchio coordinates.
+
+        Returns:
+            ``(J, drift)`` of shapes ``(3 k, nv)`` and ``(3 k,)``.
+        """
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.n_points,):
+            raise InputError(f"mask has shape {mask.shape} but the robot has {self.n_points} contact points")
+        J = self.point_jac_c if com_coordinates else self.point_jac
+        d = self.point_drift_c if com_coordinates else self.point_drift
+        return J[mask].reshape(-1, self.nv), d[mask].reshape(-1)
+
+    def neutral(self) -> np.ndarray:
+        """Configuration at the nominal stand: base at the origin, legs at ``config.stand_posture``."""
+        q = pin.neutral(self.model)
+        if self.stand_posture is not None:
+            q[7:] = self.stand_posture
+        return q
+
+    def joint_index(self, name: str) -> int:
+        """Index of a leg joint in ``qdot`` (and in the torque vector)."""
+        if name not in self.joint_names:
+            raise JointNotFound(name, self.joint_names)
+        return self.joint_names.index(name)
+
+    def to_model_order(self, values, name: str = "values") -> np.ndarray:
+        """Map a scalar or an array in ``config.leg_joints`` order to the model's joint order."""
+        arr = np.asarray(values, dtype=float)
+        if arr.ndim == 0:
+            return np.full(self.nj, float(arr))
+        arr = as_vector(arr, name, self.nj)
+        return arr[self.config_to_model]
+
+    def stand_configuration(self) -> np.ndarray:
+        """Stand posture with the base raised so that the lowest contact point is at z = 0."""
+        q = self.neutral()
+        pin.framesForwardKinematics(self.model, self.data, q)
+        zmin = min(self.data.oMf[f].translation[2] for f in self.point_frame_ids)
+        q[2] -= zmin
+        return q
+
+    def __repr__(self) -> str:
+        return (
+            f"PinocchioRobot(name={self.config.name!r}, nq={self.nq}, nv={self.nv}, mass={self.mass:.4f}, "
+            f"n_points={self.n_points})"
+        )
