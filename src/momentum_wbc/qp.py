@@ -1,27 +1,29 @@
-"""One QP front over qpsolvers for problems of fixed structure, solved many times per second.
+r"""One QP front over qpsolvers for problems of fixed structure, solved many times per second.
 
 The problem solved is the qpsolvers standard form
 
 .. math::
 
-    \\min_x \\tfrac12 x^T P x + q^T x \\quad \\text{s.t.} \\quad G x \\le h,\\quad A x = b,\\quad
-    lb \\le x \\le ub.
+    \min_x \tfrac12 x^T P x + q^T x \quad \text{s.t.} \quad G x \le h,\quad A x = b,\quad
+    lb \le x \le ub.
 
 A :class:`QPSolver` is built once for a fixed structure (``n`` variables, ``n_eq`` equalities, ``n_in``
-inequalities, box bounds or not). It owns preallocated arrays ``P, q, A, b, G, h, lb, ub`` that the caller fills
-**in place** (``solver.q[:] = ...``; the attributes cannot be rebound) before each :meth:`QPSolver.solve`.
+inequalities, box bounds or not). It owns preallocated arrays ``P, q, A, b, G, h, lb, ub`` that the caller
+fills **in place** (``solver.q[:] = ...``; the attributes cannot be rebound) before each
+:meth:`QPSolver.solve`.
 Both the step planner (eq 23) and the whole-body controller (eqs 25-41) use it.
 
 Backends: any name in ``qpsolvers.available_solvers``. ``"daqp"`` (the default) goes through DAQP's own
 reusable workspace (``daqp.Model``) because the generic ``qpsolvers.solve_problem`` call costs tens of
-microseconds of Python per call for a 28-variable problem (see ``docs/qp.md`` for the measurement). Every other
-backend goes through ``qpsolvers.solve_problem`` with the previous solution as ``initvals`` (warm start).
+microseconds of Python per call for a 28-variable problem (see ``docs/qp.md`` for the measurement). Every
+other backend goes through ``qpsolvers.solve_problem`` with the previous solution as ``initvals``
+(warm start).
 
 The front never returns NaN. When the backend fails (no solution, non-finite output, an exception, or a
 constraint violation above ``feasibility_tol``) or the data are not finite, the result has ``found=False``,
 ``used_fallback=True`` and ``x`` is the previous valid solution (or None if there is none); ``n_failures`` is
-incremented and a warning is logged. With ``raise_on_failure=True`` a :class:`~momentum_wbc.exceptions.QPFailure`
-is raised instead, carrying a copy of the problem.
+incremented and a warning is logged. With ``raise_on_failure=True`` a
+:class:`~momentum_wbc.exceptions.QPFailure` is raised instead, carrying a copy of the problem.
 """
 
 from __future__ import annotations
@@ -149,7 +151,10 @@ class QPSolver:
         self.raise_on_failure = bool(raise_on_failure)
         self.feasibility_tol = feasibility_tol
         self.check_finite = bool(check_finite)
-        self.solver_options: dict[str, Any] = {**DEFAULT_SOLVER_OPTIONS.get(solver, {}), **(solver_options or {})}
+        self.solver_options: dict[str, Any] = {
+            **DEFAULT_SOLVER_OPTIONS.get(solver, {}),
+            **(solver_options or {}),
+        }
         self.n_solves = 0
         self.n_failures = 0
         self.last_result: QPResult | None = None
@@ -157,7 +162,8 @@ class QPSolver:
         nb = self.n if self.has_bounds else 0
         m = self.n_in + self.n_eq
         self._nb = nb
-        # One storage layout for every backend, the one DAQP reads: C = [G; A], blower <= [x_box; C x] <= bupper.
+        # One storage layout for every backend, the one DAQP reads:
+        # C = [G; A] and blower <= [x_box; C x] <= bupper.
         # P, q and C share one buffer and bupper, blower another, so that the finiteness check is two dot
         # products (each numpy call costs about 1-2 µs, more than the arithmetic at these sizes).
         self._data = np.zeros(self.n * self.n + self.n + m * self.n)
@@ -240,7 +246,8 @@ class QPSolver:
     def __repr__(self) -> str:
         return (
             f"QPSolver(n={self.n}, n_eq={self.n_eq}, n_in={self.n_in}, bounds={self.has_bounds}, "
-            f"solver={self.solver!r}, warm_start={self.warm_start}, raise_on_failure={self.raise_on_failure}, "
+            f"solver={self.solver!r}, warm_start={self.warm_start}, "
+            f"raise_on_failure={self.raise_on_failure}, "
             f"feasibility_tol={self.feasibility_tol}, n_solves={self.n_solves}, n_failures={self.n_failures})"
         )
 
@@ -264,7 +271,7 @@ class QPSolver:
         )
 
     def max_violation(self, x: np.ndarray) -> float:
-        """Largest violation of ``G x <= h``, ``A x = b``, ``lb <= x <= ub`` at ``x`` (NaN if ``x`` is not finite).
+        """Largest violation of ``G x <= h``, ``A x = b``, ``lb <= x <= ub`` at ``x`` (NaN if not finite).
 
         The equality right-hand side is read from ``b`` (copied into the lower-bound row block first).
         """
@@ -294,35 +301,50 @@ class QPSolver:
                 keeps ``.problem`` (a copy as a qpsolvers ``Problem``) and ``.result``.
         """
         self.n_solves += 1
+        self._last_exception: Exception | None = None
         if self.check_finite and not self._data_finite():
             return self._fail("non_finite_data", 0.0, None, float("nan"))
+        warm = self.warm_start and (self._daqp_model is not None or self._x_prev is not None)
+        x, status, dt, iters, viol = self._attempt(warm)
+        if x is None and warm:
+            # A warm start can fail where a cold one succeeds (e.g. DAQP keeps a bound active that has just
+            # become +inf and returns NaN): retry once from scratch before reporting a failure.
+            x, status, dt2, iters, viol = self._attempt(False)
+            dt += dt2
+        if x is None:
+            return self._fail(status, dt, iters, viol)
+        self._x_prev = x
+        result = QPResult(x.copy(), True, status, self.solver, dt, iters, False, viol)
+        self.last_result = result
+        return result
+
+    def _attempt(self, warm: bool) -> tuple[np.ndarray | None, str, float, int | None, float]:
+        """One backend call; returns (x or None, status, backend time, iterations, violation)."""
+        if not warm:
+            self._daqp_model = None
         try:
             if self.solver == "daqp":
                 x, status, ok, dt, iters = self._solve_daqp()
             else:
-                x, status, ok, dt, iters = self._solve_qpsolvers()
+                x, status, ok, dt, iters = self._solve_qpsolvers(warm)
         except Exception as err:  # noqa: BLE001 (any backend error becomes a reported failure)
             self._daqp_model = None
-            if self.raise_on_failure:
-                raise QPFailure(f"QP backend {self.solver!r} raised {err!r}") from err
-            return self._fail(f"exception: {type(err).__name__}: {err}", 0.0, None, float("nan"))
+            self._last_exception = err
+            return None, f"exception: {type(err).__name__}: {err}", 0.0, None, float("nan")
         if not ok or x is None:
             self._daqp_model = None  # start the next solve cold
-            return self._fail(status, dt, iters, float("nan"))
+            return None, status, dt, iters, float("nan")
         if self.feasibility_tol is None:
             viol = 0.0 if math.isfinite(float(x @ x)) else float("nan")
         else:
             viol = self.max_violation(x)
         if not math.isfinite(viol):
             self._daqp_model = None
-            return self._fail("non_finite_solution", dt, iters, viol)
+            return None, "non_finite_solution", dt, iters, viol
         if self.feasibility_tol is not None and viol > self.feasibility_tol:
             self._daqp_model = None
-            return self._fail("constraint_violation", dt, iters, viol)
-        self._x_prev = x
-        result = QPResult(x.copy(), True, status, self.solver, dt, iters, False, viol)
-        self.last_result = result
-        return result
+            return None, "constraint_violation", dt, iters, viol
+        return x, status, dt, iters, viol
 
     def _solve_daqp(self) -> tuple[np.ndarray | None, str, bool, float, int | None]:
         import daqp
@@ -330,7 +352,7 @@ class QPSolver:
         np.copyto(self._bl_eq, self._b)
         t_start = time.perf_counter()
         model = self._daqp_model
-        if model is None or not self.warm_start:
+        if model is None:
             model = daqp.Model()
             if self._daqp_settings:
                 model.settings = self._daqp_settings
@@ -346,7 +368,7 @@ class QPSolver:
         status = _DAQP_STATUS.get(exitflag, f"exitflag_{exitflag}")
         return x, status, exitflag > 0, dt, int(info["iterations"])
 
-    def _solve_qpsolvers(self) -> tuple[np.ndarray | None, str, bool, float, int | None]:
+    def _solve_qpsolvers(self, warm: bool) -> tuple[np.ndarray | None, str, bool, float, int | None]:
         P, G, A = self._P, self._G, self._A
         if self._sparse:
             from scipy import sparse
@@ -364,11 +386,13 @@ class QPSolver:
             self._lb if self._nb else None,
             self._ub if self._nb else None,
         )
-        initvals = self._x_prev if self.warm_start else None
+        initvals = self._x_prev if warm else None
         t_start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            solution = qpsolvers.solve_problem(problem, solver=self.solver, initvals=initvals, **self.solver_options)
+            solution = qpsolvers.solve_problem(
+                problem, solver=self.solver, initvals=initvals, **self.solver_options
+            )
         dt = time.perf_counter() - t_start
         iters = _iterations(solution.extras)
         if not solution.found or solution.x is None:
@@ -384,7 +408,7 @@ class QPSolver:
             err = QPFailure(f"QP ({self.solver}) failed: {status}; max violation {viol:.3g}")
             err.problem = self.problem()
             err.result = result
-            raise err
+            raise err from self._last_exception
         logger.warning(
             "QP (%s, n=%d) failed: %s (failure %d of %d solves); returning %s",
             self.solver,
