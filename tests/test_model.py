@@ -195,3 +195,38 @@ def test_custom_urdf_with_config_uses_same_code_path():
     robot = momentum_wbc.load_robot(cfg.urdf_path, config=cfg)
     robot.update(robot.stand_configuration(), np.zeros(robot.nv))
     assert robot.nj == 12
+
+
+@pytest.fixture(scope="module")
+def bruce():
+    return momentum_wbc.load_robot("bruce")
+
+
+def test_bruce_matches_mujoco(bruce):
+    import mujoco
+
+    mj = mujoco.MjModel.from_xml_path(bruce.config.mjcf_path.replace("scene.xml", "bruce.xml"))
+    worst = compare(bruce, mj, ["ankle_pitch_link_r", "ankle_pitch_link_l"], n=20)
+    LOGGER.info("BRUCE Pinocchio vs MuJoCo worst relative discrepancy: %s", worst)
+    print("BRUCE worst:", worst)
+    for key, val in worst.items():
+        assert val < TOL, (key, val)
+
+
+def test_bruce_free_fall_matches_mujoco(bruce):
+    import mujoco
+
+    mj = mujoco.MjModel.from_xml_path(bruce.config.mjcf_path.replace("scene.xml", "bruce.xml"))
+    mj.dof_damping[:] = 0.0  # damping is the controller's known term, not part of the rigid-body model
+    mj.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    for seed in range(3):
+        assert free_fall_check(bruce, mj, seed=seed, tau_scale=2.0) < TOL
+
+
+def test_bruce_stand_mass_and_com_height(bruce):
+    q = bruce.stand_configuration()
+    bruce.update(q, np.zeros(bruce.nv))
+    assert abs(bruce.mass - 4.4497) < 1e-3
+    sole = bruce.point_pos[:, 2].min()
+    assert 0.365 <= bruce.com[2] - sole <= 0.376
+    assert abs(q[2] - 0.424) < 2e-3  # base 0.424 m above the sole (FACTS.md)

@@ -1,0 +1,57 @@
+"""Gains, weights and limits of the weighted WBC, with the paper's simulation values (section 4.1) as defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _arr(*vals: float):
+    return field(default_factory=lambda: np.array(vals, dtype=float))
+
+
+@dataclass
+class WBCConfig:
+    """Configuration of :class:`~momentum_wbc.wbc.WeightedWBC`.
+
+    Attributes:
+        kp_com: CoM-wrench PD stiffness of eq 25, (x, y, z, roll, pitch, yaw) [N/m, N m/rad]; paper
+            sec. 4.1: diag(100, 100, 900, 250, 250, 100).
+        kd_com: CoM-wrench PD damping of eq 25 [N s/m, N m s/rad]; paper: diag(50, 50, 120, 100, 100, 50).
+        kp_swing: swing-foot acceleration stiffness of eq 28 [1/s^2]; paper: 100 I_5.
+        kd_swing: swing-foot acceleration damping of eq 28 [1/s]; paper: 25 I_5.
+        w_com: weights W_com of eq 27 on (fx, fy, fz, mx, my, mz) [cost/N^2]; paper: diag(5, 5, 100, 5, 5, 5).
+        w_swing: weight W_sw of eq 34 per swing row [cost/(m/s^2)^2]; paper: 10 I_5.
+        w_stance: weight W_st of eq 36 per stance-point row; paper: 1e3.
+        w_reg_acc: regularisation R of eq 39 on the generalized accelerations; paper: R = I.
+        w_reg_force: regularisation R of eq 39 on the contact forces; paper: R = I.
+        mu: friction coefficient of the pyramid of eq 38 (BRUCE's controller: 0.5).
+        fz_min, fz_max: normal force bounds of eq 38 per stance point [N] (BRUCE's controller: 1, 100).
+        kp_joint, kd_joint: joint PD of eq 41 [N m/rad], [N m s/rad].
+        swing_rows: which coordinates of which swing contact point the swing task tracks, as
+            ``(point_index_in_foot, axis)`` pairs; the paper tracks the toe's x, y, z and the heel's y, z (5 rows
+            for a 5-DoF leg), so the heel's x is left free.
+        decoupled_dynamics: use the paper's simplified eq 5 (M12 = M21 = 0, C1 = C2 = 0) in the dynamics
+            constraint and the feed-forward torque; False (default) keeps the exact CoM-coordinate rows, which
+            cost the same (see docs/wbc.md).
+        solver: qpsolvers backend of the QP.
+    """
+
+    kp_com: np.ndarray = _arr(100, 100, 900, 250, 250, 100)
+    kd_com: np.ndarray = _arr(50, 50, 120, 100, 100, 50)
+    kp_swing: float = 100.0
+    kd_swing: float = 25.0
+    w_com: np.ndarray = _arr(5, 5, 100, 5, 5, 5)
+    w_swing: float = 10.0
+    w_stance: float = 1e3
+    w_reg_acc: float = 1.0
+    w_reg_force: float = 1.0
+    mu: float = 0.5
+    fz_min: float = 1.0
+    fz_max: float = 100.0
+    kp_joint: float = 10.0
+    kd_joint: float = 0.3
+    swing_rows: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
+    decoupled_dynamics: bool = False
+    solver: str = "daqp"

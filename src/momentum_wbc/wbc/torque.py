@@ -1,0 +1,51 @@
+"""Joint torque command of eq 41 within box and coupled (linear) limits."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..qp import QPSolver
+
+
+class TorqueLimiter:
+    """Project a torque command onto ``{|tau| <= tau_max, G tau <= h}`` (eq 41's ``tau_min <= tau <= tau_max``).
+
+    With only box limits this is a clip. With coupled limits (BRUCE's hip cable differential
+    ``|tau_pitch| + |tau_roll| <= 21`` and knee-ankle linkage ``|tau_ankle - tau_knee| <= 10.5``) a clip can
+    leave the polytope, so a command outside it is replaced by its Euclidean projection (a small QP); a command
+    inside is passed through untouched.
+
+    Args:
+        tau_max: symmetric box limit per joint [N m].
+        coupled: ``(G, h)`` extra rows, or None.
+    """
+
+    def __init__(self, tau_max: np.ndarray, coupled: tuple[np.ndarray, np.ndarray] | None = None):
+        self.tau_max = np.asarray(tau_max, dtype=float)
+        self.G = None if coupled is None else np.asarray(coupled[0], dtype=float)
+        self.h = None if coupled is None else np.asarray(coupled[1], dtype=float)
+        self.n_projections = 0
+        self._qp = None
+        if self.G is not None:
+            n = self.tau_max.size
+            self._qp = QPSolver(n, n_in=self.G.shape[0], bounds=True, solver="daqp", warm_start=False)
+            self._qp.P[:] = np.eye(n)
+            self._qp.G[:] = self.G
+            self._qp.h[:] = self.h
+            self._qp.lb[:] = -self.tau_max
+            self._qp.ub[:] = self.tau_max
+
+    def __call__(self, tau: np.ndarray) -> np.ndarray:
+        """The limited torque (finite input assumed; NaN is mapped to 0 as a last guard)."""
+        tau = np.where(np.isfinite(tau), tau, 0.0)
+        out = np.clip(tau, -self.tau_max, self.tau_max)
+        if self.G is None or np.all(self.G @ out <= self.h + 1e-9):
+            return out
+        self._qp.q[:] = -tau
+        res = self._qp.solve()
+        self.n_projections += 1
+        if res.found and res.x is not None:
+            return np.clip(res.x, -self.tau_max, self.tau_max)
+        # Conservative fallback: scale into the polytope (0 is inside it).
+        scale = np.min(np.where(self.G @ out > self.h, self.h / np.maximum(self.G @ out, 1e-12), 1.0))
+        return out * max(0.0, float(scale))
