@@ -32,6 +32,16 @@ class WBCConfig:
         swing_rows: which coordinates of which swing contact point the swing task tracks, as
             ``(point_index_in_foot, axis)`` pairs; the paper tracks the toe's x, y, z and the heel's y, z (5 rows
             for a 5-DoF leg), so the heel's x is left free.
+        w_orientation: weight of the base-orientation acceleration task (not in the paper; BRUCE's official
+            WBC uses 10), see ``angular_task``.
+        kp_orientation, kd_orientation: its PD gains [1/s^2], [1/s] on the base orientation error
+            ``log(R_ref R^T)`` and angular velocity error; defaults reuse eq 25's rotational numbers.
+        angular_task: ``"momentum"`` (default): the CoM task's rotational rows ask for
+            ``-k_L L`` (damping of the centroidal angular momentum L) and the base orientation is tracked by the
+            orientation task; ``"paper"``: eq 25 as printed, the orientation PD in the CoM wrench. With the
+            exact CoM-coordinate dynamics and BRUCE's line feet the printed form demands moments the feet cannot
+            give (26 N m for 0.1 rad of pitch, against about 3 N m available), see docs/wbc.md.
+        k_angular_momentum: ``k_L`` [1/s].
         decoupled_dynamics: use the paper's simplified eq 5 (M12 = M21 = 0, C1 = C2 = 0) in the dynamics
             constraint and the feed-forward torque; False (default) keeps the exact CoM-coordinate rows, which
             cost the same (see docs/wbc.md).
@@ -45,13 +55,18 @@ class WBCConfig:
     w_com: np.ndarray = _arr(5, 5, 100, 5, 5, 5)
     w_swing: float = 10.0
     w_stance: float = 1e3
-    w_reg_acc: float = 1.0
-    w_reg_force: float = 1.0
+    w_reg_acc: float = 1e-4
+    w_reg_force: float = 1e-3
     mu: float = 0.5
     fz_min: float = 1.0
     fz_max: float = 100.0
     kp_joint: float = 10.0
     kd_joint: float = 0.3
     swing_rows: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
+    w_orientation: float = 10.0
+    kp_orientation: np.ndarray = _arr(250, 250, 100)
+    kd_orientation: np.ndarray = _arr(100, 100, 50)
+    angular_task: str = "momentum"
+    k_angular_momentum: float = 10.0
     decoupled_dynamics: bool = False
     solver: str = "daqp"

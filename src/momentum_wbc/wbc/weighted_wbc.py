@@ -133,7 +133,15 @@ class WeightedWBC:
         acc = np.concatenate([ref.acc, ref.domega])
         w = cfg.kp_com * err + cfg.kd_com * derr + robot.M_c[:6, :6] @ acc
         w[:3] -= robot.mass * robot.gravity_vector
+        if cfg.angular_task == "momentum":
+            w[3:] = -cfg.k_angular_momentum * robot.hg[3:]
         return w
+
+    def orientation_acceleration(self, ref: CoMReference) -> np.ndarray:
+        """Desired base angular acceleration (world axes): ``kp log(R_ref R^T) + kd (omega_ref - omega) + domega_ref``."""
+        robot, cfg = self.robot, self.config
+        err = pin.log3(ref.rot @ robot.R_base.T)
+        return cfg.kp_orientation * err + cfg.kd_orientation * (ref.omega - robot.nu[3:6]) + ref.domega
 
     def swing_compensation(self, stance_mask: np.ndarray, J_sw: np.ndarray, tau_ext_swing: np.ndarray):
         """Eq 33's correction ``J_sw M_c^-1 P tau_sw`` with ``P = I - J_st^+ J_st`` and ``M_c = P M + I - P``.
@@ -206,6 +214,11 @@ class WeightedWBC:
         Wc = cfg.w_com
         P[i_f:, i_f:] += Jf_com.T @ (Wc[:, None] * Jf_com)
         g[i_f:] -= Jf_com.T @ (Wc * b_com)
+
+        # --- Base orientation task (not in the paper; see WBCConfig.angular_task).
+        if cfg.angular_task == "momentum" and cfg.w_orientation > 0:
+            P[3:6, 3:6] += cfg.w_orientation * np.eye(3)
+            g[3:6] -= cfg.w_orientation * self.orientation_acceleration(com_ref)
 
         # --- Stance no-slip task (eq 36): J_st nu_dot + Jdot_st nu = 0.
         if stance.any():

@@ -1,0 +1,105 @@
+"""Configuration of the DCM step planner (paper section 3.1, values of section 4.1)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..exceptions import InputError
+
+__all__ = ["PlannerConfig"]
+
+
+def _finite(name: str, value: float) -> float:
+    val = float(value)
+    if not math.isfinite(val):
+        raise InputError(f"{name}={value} but must be finite")
+    return val
+
+
+def _positive(name: str, value: float) -> float:
+    val = _finite(name, value)
+    if val <= 0.0:
+        raise InputError(f"{name}={value} but must be > 0")
+    return val
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of the LIPM/DCM step-location and step-timing QP (eq 23).
+
+    Lengths in [m], times in [s], angles in [rad]. Step quantities are expressed in the *heading frame* of
+    the foot the step starts from (x forward along the foot's yaw, y to its left). The lateral limits are
+    given for a step that lands the **left** foot (a positive lateral step); a step landing the right foot
+    uses the mirrored interval ``[-step_y_max, -step_y_min]``.
+
+    Attributes:
+        com_height: constant CoM height above the stance sole, ``z_com`` of eq 18 (BRUCE planner: 0.365).
+        gravity: gravitational acceleration ``g`` [m/s^2]; ``omega = sqrt(g / z_com)`` (eq 18).
+        horizon: number of steps ``N_s`` in the QP (eq 23), 1 to 5; paper section 4.1 uses 3.
+        step_duration: nominal step duration ``T_nom`` (BRUCE: 0.24).
+        t_min: minimum step duration ``T_min`` (section 4.1: 0.18).
+        t_max: maximum step duration ``T_max`` (section 4.1: 0.30).
+        stance_width: nominal lateral foot separation at zero lateral speed (BRUCE: 0.14, feet at y = +-0.07).
+        step_x_min: lower sagittal step limit ``l_min,x`` (BRUCE: -0.20).
+        step_x_max: upper sagittal step limit ``l_max,x`` (BRUCE: 0.20).
+        step_y_min: smallest lateral separation ``l_min,y`` of a left-landing step (BRUCE: 0.04).
+        step_y_max: largest lateral separation ``l_max,y`` of a left-landing step (BRUCE: 0.20).
+        max_yaw_step: largest heading change per step from a yaw-rate command [rad].
+        weight_offset: diagonal of ``W_b``, the DCM-offset weight (section 4.1: diag(100, 100)).
+        weight_step: diagonal of ``W_l``, the step-length weight (section 4.1: diag(1, 1)).
+        weight_eta: ``w_eta``, the step-timing weight on ``(eta - e^{omega T_nom})^2`` (section 4.1: 0.1).
+        solver: qpsolvers backend name for the QP front (:class:`momentum_wbc.qp.QPSolver`).
+        solver_options: backend options passed through the QP front.
+    """
+
+    com_height: float = 0.365
+    gravity: float = 9.81
+    horizon: int = 3
+    step_duration: float = 0.24
+    t_min: float = 0.18
+    t_max: float = 0.30
+    stance_width: float = 0.14
+    step_x_min: float = -0.20
+    step_x_max: float = 0.20
+    step_y_min: float = 0.04
+    step_y_max: float = 0.20
+    max_yaw_step: float = 0.25
+    weight_offset: tuple[float, float] = (100.0, 100.0)
+    weight_step: tuple[float, float] = (1.0, 1.0)
+    weight_eta: float = 0.1
+    solver: str = "daqp"
+    solver_options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        _positive("com_height", self.com_height)
+        _positive("gravity", self.gravity)
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or not 1 <= self.horizon <= 5:
+            raise InputError(f"horizon={self.horizon!r} but must be an integer in [1, 5]")
+        _positive("t_min", self.t_min)
+        if _finite("t_max", self.t_max) < self.t_min:
+            raise InputError(f"t_max={self.t_max} but must be >= t_min={self.t_min}")
+        if not self.t_min <= _finite("step_duration", self.step_duration) <= self.t_max:
+            raise InputError(f"step_duration={self.step_duration} but must lie in [t_min, t_max]")
+        if _finite("step_x_max", self.step_x_max) <= _finite("step_x_min", self.step_x_min):
+            raise InputError(f"step_x_max={self.step_x_max} but must be > step_x_min={self.step_x_min}")
+        if not 0.0 <= _finite("step_y_min", self.step_y_min) < _finite("step_y_max", self.step_y_max):
+            raise InputError(
+                f"step_y_min={self.step_y_min}, step_y_max={self.step_y_max} but need 0 <= min < max"
+            )
+        if not self.step_y_min <= _finite("stance_width", self.stance_width) <= self.step_y_max:
+            raise InputError(f"stance_width={self.stance_width} but must lie in [step_y_min, step_y_max]")
+        if not self.step_x_min <= 0.0 <= self.step_x_max:
+            raise InputError("step_x_min <= 0 <= step_x_max is required (stepping in place must be allowed)")
+        _positive("max_yaw_step", self.max_yaw_step)
+        for name in ("weight_offset", "weight_step"):
+            val = getattr(self, name)
+            if len(val) != 2 or not all(math.isfinite(float(w)) and float(w) > 0.0 for w in val):
+                raise InputError(f"{name}={val} but must be two finite weights > 0")
+        _positive("weight_eta", self.weight_eta)
+
+    @property
+    def omega(self) -> float:
+        """LIPM natural frequency ``omega = sqrt(g / z_com)`` in [1/s] (eq 18)."""
+        return math.sqrt(self.gravity / self.com_height)

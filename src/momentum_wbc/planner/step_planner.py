@@ -1,0 +1,341 @@
+r"""DCM step-location and step-timing QP of the paper's eq 23 (section 3.1), solved every control tick.
+
+Decision variables, for a horizon of :math:`N_s` steps: the footholds :math:`p_k` (the CoP of step :math:`k`,
+:math:`k = 1..N_s`; :math:`p_0` is the current stance foot), the DCM offsets :math:`b_k = \xi_k - p_k` at the
+start of each future step, and :math:`\eta = e^{\omega T}` with :math:`T` the duration of the *current* step
+(measured from its start; :math:`t_0` of it has elapsed). With :math:`l_k = p_k - p_{k-1}`:
+
+.. math::
+
+    \min_{p_k, b_k, \eta} \; \sum_{k=1}^{N_s} \|b_k - R_k b_{nom,k}\|^2_{W_b}
+        + \|l_k - R_{k-1} l_{nom,k}\|^2_{W_l} + w_\eta (\eta - e^{\omega T_{nom}})^2
+
+subject to
+
+.. math::
+
+    p_1 + b_1 &= p_0 + b_0 e^{-\omega t_0} \eta
+        &&\text{(intra-step DCM, eq 21, with } b_0 = \xi_{meas} - p_0\text{)} \\
+    p_k + b_k &= p_{k-1} + b_{k-1} e^{\omega T_{nom}}, \; k = 2..N_s &&\text{(inter-step, eqs 21-22)} \\
+    l_{min,k} &\le R_{k-1}^T l_k \le l_{max,k}, \; k = 1..N_s &&\text{(kinematic limits)} \\
+    e^{\omega \max(T_{min}, t_0)} &\le \eta \le e^{\omega \max(T_{max}, T_{min}, t_0)} &&\text{(step timing)}
+
+The first line is eq 21 evaluated from the measured DCM: :math:`\xi(T) = p_0 + (\xi_{meas} - p_0)
+e^{\omega (T - t_0)}`, linear in :math:`\eta`. In the paper's text the DCM at the start of step :math:`k` is
+written :math:`\xi_k`; here it is substituted as :math:`p_k + b_k`. Only the current step's duration is a
+decision variable, as in eq 23: later steps use :math:`T_{nom}`.
+
+Frames: inputs and outputs are in the world frame (x forward, y left, z up; only x, y are used). Internally
+the QP is written in the heading frame of the current stance foot (origin :math:`p_0`, yaw
+:math:`\psi_0`), where its matrices depend only on the stance side and the command, so they are rebuilt only
+when those change. :math:`R_k` is the yaw rotation of the foot of step :math:`k`, :math:`\psi_k = \psi_0 + k
+\Delta\psi` with :math:`\Delta\psi` the commanded yaw rate times :math:`T_{nom}` (with no yaw command every
+:math:`R_k = R` as in the paper). The weights :math:`W_b, W_l` are applied in the heading frame of their step
+(:math:`R W R^T` in the world frame), which is the paper's weighting for the isotropic default weights.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import InputError
+from ..qp import QPSolver
+from .config import PlannerConfig
+from .lipm import NominalStep, nominal_step, other_side
+
+__all__ = ["DCMStepPlanner", "StepPlan"]
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """Output of :meth:`DCMStepPlanner.plan` (world frame).
+
+    Attributes:
+        footholds: ``p_1..p_Ns`` [m], shape (N_s, 2); row 0 is the current swing foot's target.
+        offsets: DCM offsets ``b_1..b_Ns`` at the start of each step [m], shape (N_s, 2).
+        yaws: foot yaw of each foothold [rad], shape (N_s,).
+        sides: which foot lands at each foothold ("right"/"left"), length N_s.
+        T: duration of the current step from its start [s] (``T* = ln(eta) / omega``).
+        eta: ``e^{omega T}``.
+        time_remaining: ``T - t0`` [s], time left until the planned touchdown.
+        dcm_end: predicted DCM at the end of the current step [m], shape (2,).
+        found: True if this tick's QP was solved; False means a fallback plan (previous or nominal).
+        status: QP status string.
+        solve_time_s: backend solve time [s].
+        iterations: backend iteration count, if reported.
+        nominal: the nominal gait used for this plan.
+    """
+
+    footholds: np.ndarray
+    offsets: np.ndarray
+    yaws: np.ndarray
+    sides: tuple[str, ...]
+    T: float
+    eta: float
+    time_remaining: float
+    dcm_end: np.ndarray
+    found: bool
+    status: str
+    solve_time_s: float
+    iterations: int | None
+    nominal: NominalStep
+
+
+def _pair(value, name: str) -> tuple[float, float]:
+    """Two finite floats from a length-2 sequence (faster than a numpy round trip for the 500 Hz path)."""
+    if isinstance(value, np.ndarray):
+        if value.shape != (2,):
+            raise InputError(f"{name} has shape {value.shape} but should be (2,)")
+        a, b = float(value[0]), float(value[1])
+    else:
+        try:
+            a, b = value
+            a, b = float(a), float(b)
+        except (TypeError, ValueError) as err:
+            raise InputError(f"{name}={value!r} but should be two numbers, shape (2,)") from err
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise InputError(f"{name}={value!r} contains NaN or inf")
+    return a, b
+
+
+def _scalar(value, name: str) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name}={value!r} but should be a finite number") from err
+    if not math.isfinite(val):
+        raise InputError(f"{name}={value!r} but should be a finite number")
+    return val
+
+
+class DCMStepPlanner:
+    """Footstep location and timing MPC on the DCM (eq 23), built once and re-solved every tick.
+
+    Args:
+        config: planner parameters; defaults are the paper's section 4.1 values and BRUCE's geometry.
+
+    Example:
+        >>> planner = DCMStepPlanner(PlannerConfig())
+        >>> plan = planner.plan(xi=[0.0, -0.04], stance_pos=[0.0, -0.07], stance_yaw=0.0,
+        ...                     stance_side="right", t0=0.05, command=(0.2, 0.0, 0.0))
+        >>> plan.footholds.shape
+        (3, 2)
+    """
+
+    def __init__(self, config: PlannerConfig | None = None):
+        self.config = config if config is not None else PlannerConfig()
+        if not isinstance(self.config, PlannerConfig):
+            raise InputError(f"config must be a PlannerConfig, got {type(self.config).__name__}")
+        cfg = self.config
+        self.horizon = cfg.horizon
+        self.omega = cfg.omega
+        n_s = cfg.horizon
+        self.n_var = 4 * n_s + 1
+        self._i_eta = 4 * n_s
+        self.qp = QPSolver(
+            self.n_var,
+            n_eq=2 * n_s,
+            n_in=4 * n_s + 2,
+            solver=cfg.solver,
+            solver_options=dict(cfg.solver_options),
+        )
+        self._key: tuple | None = None
+        self._nominal: NominalStep | None = None
+        self._last_frame: tuple | None = None
+        self._sides: tuple[str, ...] = ()
+        self._rel_yaws = np.zeros(n_s)
+        self._nominal_x = np.zeros(self.n_var)
+
+    def __repr__(self) -> str:
+        return f"DCMStepPlanner(config={self.config!r})"
+
+    # --- problem construction (only when the stance side or the command changes) ----------------------
+    def _build(self, stance_side: str, command: tuple[float, float, float]) -> None:
+        cfg = self.config
+        n_s = self.horizon
+        nom = nominal_step(cfg, command)
+        sigma = nom.sigma
+        qp = self.qp
+        P, q, A, G, h = qp.P, qp.q, qp.A, qp.G, qp.h
+        P[:] = 0.0
+        q[:] = 0.0
+        A[:] = 0.0
+        G[:] = 0.0
+        qp.b[:] = 0.0
+        wb = np.diag(cfg.weight_offset)
+        wl = np.diag(cfg.weight_step)
+        sides = []
+        x_nom = np.zeros(self.n_var)
+        p_prev = np.zeros(2)
+        for k in range(1, n_s + 1):
+            landing = other_side(stance_side) if k % 2 == 1 else stance_side
+            sides.append(landing)
+            ip, ib = 4 * (k - 1), 4 * (k - 1) + 2
+            ip_prev = 4 * (k - 2)
+            rot_k = _rot(k * nom.yaw_step)  # heading of the foot of step k
+            rot_prev = _rot((k - 1) * nom.yaw_step)  # heading of the foot the step starts from
+            # Offset term ||b_k - R_k b_nom||^2, weight R_k W_b R_k^T.
+            b_ref = rot_k @ np.array(nom.offset(landing))
+            w_b = rot_k @ wb @ rot_k.T
+            P[ib : ib + 2, ib : ib + 2] += w_b
+            q[ib : ib + 2] -= w_b @ b_ref
+            # Step term ||p_k - p_{k-1} - R_{k-1} l_nom||^2, weight R_{k-1} W_l R_{k-1}^T (p_0 = 0 here).
+            l_ref = rot_prev @ np.array(nom.step(landing))
+            w_l = rot_prev @ wl @ rot_prev.T
+            P[ip : ip + 2, ip : ip + 2] += w_l
+            q[ip : ip + 2] -= w_l @ l_ref
+            if k > 1:
+                P[ip_prev : ip_prev + 2, ip_prev : ip_prev + 2] += w_l
+                P[ip : ip + 2, ip_prev : ip_prev + 2] -= w_l
+                P[ip_prev : ip_prev + 2, ip : ip + 2] -= w_l
+                q[ip_prev : ip_prev + 2] += w_l @ l_ref
+            # DCM dynamics: p_k + b_k - p_{k-1} - sigma b_{k-1} = 0 (k > 1); k = 1 gets its eta column per tick.
+            rows = slice(2 * (k - 1), 2 * k)
+            A[rows, ip : ip + 2] = np.eye(2)
+            A[rows, ib : ib + 2] = np.eye(2)
+            if k > 1:
+                A[rows, ip_prev : ip_prev + 2] = -np.eye(2)
+                A[rows, ip_prev + 2 : ip_prev + 4] = -sigma * np.eye(2)
+            # Kinematic limits l_min <= R_{k-1}^T (p_k - p_{k-1}) <= l_max.
+            y_lo, y_hi = (cfg.step_y_min, cfg.step_y_max) if landing == "left" else (-cfg.step_y_max, -cfg.step_y_min)
+            g_rows = 4 * (k - 1)
+            G[g_rows : g_rows + 2, ip : ip + 2] = rot_prev.T
+            G[g_rows + 2 : g_rows + 4, ip : ip + 2] = -rot_prev.T
+            if k > 1:
+                G[g_rows : g_rows + 2, ip_prev : ip_prev + 2] = -rot_prev.T
+                G[g_rows + 2 : g_rows + 4, ip_prev : ip_prev + 2] = rot_prev.T
+            h[g_rows : g_rows + 4] = (cfg.step_x_max, y_hi, -cfg.step_x_min, -y_lo)
+            # Nominal solution in the local frame (fallback plan).
+            p_k = p_prev + l_ref
+            x_nom[ip : ip + 2] = p_k
+            x_nom[ib : ib + 2] = b_ref
+            p_prev = p_k
+        i_eta = self._i_eta
+        P[i_eta, i_eta] = cfg.weight_eta
+        q[i_eta] = -cfg.weight_eta * sigma
+        G[-2, i_eta] = 1.0
+        G[-1, i_eta] = -1.0
+        x_nom[i_eta] = sigma
+        self._nominal = nom
+        self._sides = tuple(sides)
+        self._rel_yaws = nom.yaw_step * np.arange(1, n_s + 1)
+        self._nominal_x = x_nom
+        self._key = (stance_side, command)
+        self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
+        self.qp.reset()
+
+    # --- the 500 Hz path -------------------------------------------------------------------------------
+    def plan(self, xi, stance_pos, stance_yaw: float, stance_side: str, t0: float, command=(0.0, 0.0, 0.0)):
+        """Solve eq 23 for the current state and return a :class:`StepPlan`.
+
+        Args:
+            xi: measured DCM ``(x, y)`` in the world frame [m].
+            stance_pos: current stance foot (CoP) position ``p_0 = (x, y)`` in the world frame [m].
+            stance_yaw: stance foot yaw ``psi_0`` in the world frame [rad].
+            stance_side: ``"right"`` or ``"left"``, the foot in stance.
+            t0: time elapsed in the current step [s], >= 0.
+            command: ``(v_x [m/s], v_y [m/s], yaw_rate [rad/s])`` in the heading frame of the stance foot.
+
+        Returns:
+            The plan; ``plan.found`` is False when the QP failed and a fallback (the previous solution of the
+            same step, else the nominal gait) was returned.
+
+        Raises:
+            InputError: (a ``ValueError``) for a wrong shape, a non-finite value, a negative ``t0`` or an
+                unknown ``stance_side``.
+        """
+        xi_x, xi_y = _pair(xi, "xi")
+        p0x, p0y = _pair(stance_pos, "stance_pos")
+        yaw = _scalar(stance_yaw, "stance_yaw")
+        t0 = _scalar(t0, "t0")
+        if t0 < 0.0:
+            raise InputError(f"t0={t0} but must be >= 0 (time elapsed in the current step)")
+        if stance_side not in ("right", "left"):
+            raise InputError(f"stance_side={stance_side!r} but must be 'right' or 'left'")
+        if isinstance(command, tuple) and len(command) == 3 and all(type(c) is float for c in command):
+            cmd = command
+        else:
+            cmd = _command(command)
+        if self._key != (stance_side, cmd):
+            self._build(stance_side, cmd)
+        cfg, omega = self.config, self.omega
+        # Current DCM offset in the stance heading frame, brought back to the start of the step (eq 21).
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = xi_x - p0x, xi_y - p0y
+        decay = math.exp(-omega * t0)
+        b0x = (c * dx + s * dy) * decay
+        b0y = (-s * dx + c * dy) * decay
+        qp = self.qp
+        i_eta = self._i_eta
+        qp.A[0, i_eta] = -b0x
+        qp.A[1, i_eta] = -b0y
+        t_lo = max(cfg.t_min, t0)
+        t_hi = max(cfg.t_max, t_lo)
+        eta_lo, eta_hi = math.exp(omega * t_lo), math.exp(omega * t_hi)
+        qp.h[-2] = eta_hi
+        qp.h[-1] = -eta_lo
+        res = qp.solve()
+        frame = (p0x, p0y, yaw, stance_side, cmd)
+        if res.found:
+            x = res.x
+            self._last_frame = frame
+        elif res.x is not None and self._last_frame == frame:
+            x = res.x
+        else:
+            x = self._nominal_x.copy()
+            x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
+        return self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
+
+    def _output(self, x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res) -> StepPlan:
+        n_s = self.horizon
+        i_eta = self._i_eta
+        eta = float(x[i_eta])
+        T = math.log(eta) / self.omega
+        blocks = x[:i_eta].reshape(n_s, 4)
+        rot = np.array([[c, -s], [s, c]])
+        footholds = blocks[:, :2] @ rot.T
+        footholds[:, 0] += p0x
+        footholds[:, 1] += p0y
+        offsets = blocks[:, 2:] @ rot.T
+        ex, ey = b0x * eta, b0y * eta
+        dcm_end = np.array([p0x + c * ex - s * ey, p0y + s * ex + c * ey])
+        return StepPlan(
+            footholds=footholds,
+            offsets=offsets,
+            yaws=yaw + self._rel_yaws,
+            sides=self._sides,
+            T=T,
+            eta=eta,
+            time_remaining=T - t0,
+            dcm_end=dcm_end,
+            found=res.found,
+            status=res.status,
+            solve_time_s=res.solve_time_s,
+            iterations=res.iterations,
+            nominal=self._nominal,
+        )
+
+
+def _rot(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def _command(command) -> tuple[float, float, float]:
+    if isinstance(command, np.ndarray):
+        if command.shape != (3,):
+            raise InputError(f"command has shape {command.shape} but should be (3,): (v_x, v_y, yaw_rate)")
+        vals = tuple(float(v) for v in command)
+    else:
+        try:
+            vals = tuple(float(v) for v in command)
+        except (TypeError, ValueError) as err:
+            raise InputError(f"command={command!r} but should be (v_x, v_y, yaw_rate)") from err
+        if len(vals) != 3:
+            raise InputError(f"command={command!r} but should be three numbers (v_x, v_y, yaw_rate)")
+    if not all(math.isfinite(v) for v in vals):
+        raise InputError(f"command={command!r} contains NaN or inf")
+    return vals
