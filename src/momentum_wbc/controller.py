@@ -1,0 +1,294 @@
+"""``BipedController``: planner + observer + WBC wired at their rates (paper Fig. 2), simulator-free.
+
+One :meth:`BipedController.step` per control tick (the paper: 500 Hz for everything):
+
+1. the robot model is updated at the measured ``(q, v)``;
+2. the gait logic decides stance/swing (touchdown by contact after a minimum time, or by timeout);
+3. the DCM planner (eq 23) re-plans the current swing target and step duration, and the quintic swing
+   trajectory (eq 24) is re-planned from the previous reference state, continuous in acceleration;
+4. the observer (eqs 6-17) estimates the external forces from the applied torque and the last WBC forces;
+5. the WBC QP (eq 39) gives the feed-forward torque (eq 40); the joint PD of eq 41 is added and the result is
+   limited to the actuators' limits.
+
+Modes: ``"standard"`` (no estimate), ``"com"`` (the CoM-wrench observer compensates the CoM task: the
+literature baseline) and ``"proposed"`` (stance- and swing-leg estimates, both compensated).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import as_vector
+from .exceptions import InputError
+from .model.base import FEET
+from .planner import DCMStepPlanner, PlannerConfig
+from ._swing import SwingTrajectory
+from .wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
+
+LOGGER = logging.getLogger(__name__)
+
+MODES = ("standard", "com", "proposed")
+
+
+@dataclass
+class ControllerConfig:
+    """Rates, gait timing and the sub-module configs.
+
+    Attributes:
+        dt: control period [s] (paper: 500 Hz).
+        com_height: CoM height reference above the stance sole [m] (BRUCE planner: 0.365).
+        swing_height: swing apex above the lift-off height [m] (BRUCE: 0.035).
+        touchdown_min_fraction: a swing-foot contact ends the step only after this fraction of the planned
+            duration (earlier contacts are the lift-off scuffing the ground).
+        touchdown_timeout: a step ends at ``T + touchdown_timeout`` without contact [s].
+        replan_stop: stop re-planning this long before the planned touchdown [s] (BRUCE: 0.05).
+        touchdown_velocity: downward swing-foot speed at the planned touchdown [m/s].
+        standing_kp, standing_kd: horizontal CoM PD in double support [N/m], [N s/m].
+        wbc: WBC configuration.
+        planner: planner configuration.
+        observer_gains: observer gains ``[K_1..K_r]`` for the momentum observers (None: library default).
+    """
+
+    dt: float = 0.002
+    com_height: float = 0.365
+    swing_height: float = 0.035
+    touchdown_min_fraction: float = 0.5
+    touchdown_timeout: float = 0.02
+    replan_stop: float = 0.05
+    touchdown_velocity: float = 0.0
+    standing_kp: float = 100.0
+    standing_kd: float = 50.0
+    wbc: WBCConfig = field(default_factory=WBCConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    observer_gains: list | None = None
+
+
+@dataclass
+class GaitState:
+    """Gait bookkeeping (world frame)."""
+
+    walking: bool = False
+    stance_side: str = "left"
+    step_start: float = 0.0
+    step_index: int = 0
+    T: float = 0.24
+    target: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    target_yaw: float = 0.0
+    heading: float = 0.0
+    stance_anchor: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class BipedController:
+    """The paper's framework behind one ``step`` call.
+
+    Args:
+        robot: a :class:`~momentum_wbc.model.PinocchioRobot` (updated in place every tick).
+        mode: ``"standard"``, ``"com"`` or ``"proposed"``.
+        config: :class:`ControllerConfig`.
+    """
+
+    def __init__(self, robot, mode: str = "proposed", config: ControllerConfig | None = None):
+        if mode not in MODES:
+            raise InputError(f"mode={mode!r} but must be one of {MODES}")
+        self.robot = robot
+        self.mode = mode
+        self.config = config or ControllerConfig()
+        cfg = self.config
+        self.wbc = WeightedWBC(robot, cfg.wbc)
+        self.planner = DCMStepPlanner(cfg.planner)
+        self.omega = cfg.planner.omega
+        self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits)
+        self.swing = SwingTrajectory()
+        self.gait = GaitState(T=cfg.planner.step_duration)
+        self.observer = None
+        if mode != "standard":
+            from .observer_wiring import make_observer
+
+            self.observer = make_observer(robot, mode, cfg.dt, cfg.observer_gains)
+        self._tau_prev = np.zeros(robot.nj)
+        self._forces_prev = np.zeros((robot.n_points, 3))
+        self._initialized = False
+        self.ticks = 0
+        self.qp_failures = 0
+        self.last_plan = None
+
+    # ------------------------------------------------------------------ gait
+    def start_walking(self, t: float) -> None:
+        """Leave double-support standing and start stepping (first swing: the right foot)."""
+        g = self.gait
+        if g.walking:
+            return
+        g.walking = True
+        g.stance_side = "left"
+        self._begin_step(t)
+
+    def stop_walking(self) -> None:
+        """Return to double-support standing at the next touchdown."""
+        self._stop_requested = True
+
+    def _foot_center(self, foot: int) -> np.ndarray:
+        idx = self.robot.foot_point_index[foot]
+        return self.robot.point_pos[idx].mean(axis=0)
+
+    def _foot_yaw(self, foot: int) -> float:
+        R = self.robot.foot_rot[foot]
+        return math.atan2(R[1, 0], R[0, 0])
+
+    def _begin_step(self, t: float) -> None:
+        g, robot = self.gait, self.robot
+        g.step_start = t
+        g.step_index += 1
+        st = FEET.index(g.stance_side)
+        sw = 1 - st
+        g.stance_anchor = self._foot_center(st).copy()
+        g.T = self.config.planner.step_duration
+        g.target = self._foot_center(sw)[:2].copy()
+        g.target_yaw = self._foot_yaw(sw)
+        p = robot.foot_pos[sw]
+        self.swing.reset(p, np.zeros(3), np.zeros(3), t)
+        self.swing_lift_z = float(p[2])
+
+    # ------------------------------------------------------------------ the tick
+    def step(self, t: float, q, v, contacts, command=(0.0, 0.0, 0.0)):
+        """One control tick.
+
+        Args:
+            t: time [s].
+            q, v: measured state (Pinocchio convention).
+            contacts: boolean per contact point (foot switches).
+            command: ``(vx, vy, yaw_rate)`` in the heading frame [m/s, m/s, rad/s]; walking starts when
+                :meth:`start_walking` was called.
+
+        Returns:
+            ``(tau, q_des, qd_des, info)``: joint torque (model joint order), desired joint positions and
+            velocities of eq 41, and a dict of internals for logging.
+        """
+        t0_wall = time.perf_counter()
+        cfg, robot, g = self.config, self.robot, self.gait
+        robot.update(q, v)
+        contacts = np.asarray(contacts, dtype=bool)
+        if contacts.shape != (robot.n_points,):
+            raise InputError(f"contacts has shape {contacts.shape} but the robot has {robot.n_points} points")
+        cmd = tuple(float(c) for c in as_vector(command, "command", 3))
+        if not self._initialized:
+            self._initialized = True
+            self._stand_center = robot.point_pos.mean(axis=0)
+            self._stand_yaw = 0.5 * (self._foot_yaw(0) + self._foot_yaw(1))
+            g.heading = self._stand_yaw
+        t_model = time.perf_counter()
+
+        # --- gait and planning
+        plan_time = 0.0
+        swing_ref = None
+        if g.walking:
+            st = FEET.index(g.stance_side)
+            sw = 1 - st
+            t_in = t - g.step_start
+            touched = bool(contacts[robot.foot_point_index[sw]].any())
+            if (touched and t_in >= cfg.touchdown_min_fraction * g.T) or t_in >= g.T + cfg.touchdown_timeout:
+                g.stance_side = FEET[sw]
+                self._begin_step(t)
+                st, sw = sw, st
+                t_in = 0.0
+            xi = robot.com[:2] + robot.vcom[:2] / self.omega
+            tp = time.perf_counter()
+            if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
+                plan = self.planner.plan(
+                    xi, g.stance_anchor[:2], self._foot_yaw(st), g.stance_side, t_in, cmd
+                )
+                self.last_plan = plan
+                g.T = float(plan.T)
+                g.target = plan.footholds[0].copy()
+                g.target_yaw = float(plan.yaws[0])
+            plan_time = time.perf_counter() - tp
+            # swing-foot target: the foot frame such that the foot centre lands on the foothold
+            center_offset = np.mean([cp.offset for cp in robot.config.contact_points[:2]], axis=0)
+            cy, sy = math.cos(g.target_yaw), math.sin(g.target_yaw)
+            Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+            foot_target = np.array([g.target[0], g.target[1], g.stance_anchor[2] - center_offset[2]])
+            foot_target[:2] -= (Rz @ center_offset)[:2]
+            pos, vel, acc = self.swing.update(
+                t, g.step_start + g.T, foot_target, self.swing_lift_z + cfg.swing_height,
+                g.step_start, cfg.touchdown_velocity,
+            )
+            n_p = robot.n_points
+            pr, vr, ar = np.zeros((n_p, 3)), np.zeros((n_p, 3)), np.zeros((n_p, 3))
+            for k in robot.foot_point_index[sw]:
+                off = Rz @ np.asarray(robot.config.contact_points[k].offset)
+                pr[k] = pos + off
+                vr[k] = vel
+                ar[k] = acc
+            swing_ref = (pr, vr, ar)
+            stance_mask = robot.point_foot == st
+            cop = g.stance_anchor
+            com_ref = CoMReference(
+                pos=np.array([robot.com[0], robot.com[1], cop[2] + cfg.com_height]),
+                vel=np.array([robot.vcom[0], robot.vcom[1], 0.0]),
+                acc=np.array([*(self.omega**2 * (robot.com[:2] - cop[:2])), 0.0]),
+                rot=_rotz(g.heading),
+            )
+            info_phase = 1 if g.stance_side == "right" else 2
+        else:
+            stance_mask = np.ones(robot.n_points, dtype=bool)
+            c = self._stand_center
+            com_ref = CoMReference(pos=np.array([c[0], c[1], c[2] + cfg.com_height]), rot=_rotz(g.heading))
+            info_phase = 0
+        t_plan = time.perf_counter()
+
+        # --- observer
+        tau_st = tau_sw = None
+        obs_info = {}
+        if self.observer is not None:
+            tau_st, tau_sw, obs_info = self.observer.update(robot, self._tau_prev, self._forces_prev, stance_mask)
+        t_obs = time.perf_counter()
+
+        # --- WBC
+        sol = self.wbc.solve(
+            stance_mask,
+            com_ref,
+            swing_ref,
+            tau_ext_stance=tau_st,
+            tau_ext_swing=tau_sw if self.mode == "proposed" else None,
+            compensate_swing=self.mode == "proposed",
+        )
+        if not sol.found:
+            self.qp_failures += 1
+        t_wbc = time.perf_counter()
+        qdd = sol.nu_dot[6:]
+        qd_des = robot.v[6:] + qdd * cfg.dt
+        q_des = robot.q[7:] + qd_des * cfg.dt
+        wcfg = cfg.wbc
+        tau = sol.tau_ff + wcfg.kp_joint * (q_des - robot.q[7:]) + wcfg.kd_joint * (qd_des - robot.v[6:])
+        tau = self.limiter(tau)
+        self._tau_prev = tau.copy()
+        self._forces_prev = sol.forces.copy()
+        self.ticks += 1
+        t_end = time.perf_counter()
+        info = {
+            "phase": info_phase,
+            "stance_mask": stance_mask,
+            "wbc": sol,
+            "com_ref": com_ref,
+            "swing_ref": swing_ref,
+            "plan": self.last_plan if g.walking else None,
+            "observer": obs_info,
+            "timing": {
+                "model": t_model - t0_wall,
+                "planner": plan_time,
+                "observer": t_obs - t_plan,
+                "wbc_total": t_wbc - t_obs,
+                "qp_solve": sol.solve_time_s,
+                "total": t_end - t0_wall,
+            },
+        }
+        return tau, q_des, qd_des, info
+
+
+def _rotz(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
