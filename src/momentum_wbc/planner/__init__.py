@@ -1,6 +1,10 @@
-"""Planner: LIPM/DCM utilities (eqs 18-22), the step-location/timing QP (eq 23), swing trajectories (eq 24)."""
+"""Planner: LIPM/DCM utilities, step-location and timing QP, swing trajectories and gait scheduler.
+
+Equations 18-22 (LIPM/DCM), 23 (step QP) and 24 (quintic swing) of the paper, section 3.1.
+"""
 
 from .config import PlannerConfig
+from .gait import GaitConfig, GaitScheduler, GaitState
 from .lipm import (
     NominalStep,
     com_velocity,
@@ -14,12 +18,19 @@ from .lipm import (
     side_sign,
 )
 from .step_planner import DCMStepPlanner, StepPlan
+from .swing import Quintic, SwingConfig, SwingTrajectory, quintic_coefficients
 
 __all__ = [
     "DCMStepPlanner",
+    "GaitConfig",
+    "GaitScheduler",
+    "GaitState",
     "NominalStep",
     "PlannerConfig",
+    "Quintic",
     "StepPlan",
+    "SwingConfig",
+    "SwingTrajectory",
     "com_velocity",
     "dcm",
     "dcm_offset",
@@ -28,5 +39,6 @@ __all__ = [
     "lipm_omega",
     "nominal_step",
     "other_side",
+    "quintic_coefficients",
     "side_sign",
 ]

@@ -19,8 +19,8 @@ start and the end of each step relative to the next foothold (eq 22): :math:`b =
 
 Nominal gait (paper's ref [14], Khadiv et al., T-RO 2020). For a commanded velocity :math:`(v_x, v_y)` in the
 heading frame, a step of duration :math:`T` has length :math:`L = v_x T`, lateral drift :math:`d = v_y T` and
-alternating lateral separation :math:`\pm w` (``stance_width``). Eq 22 applied to consecutive steps gives, with
-:math:`\sigma = e^{\omega T}`,
+alternating lateral separation :math:`\pm w` (``stance_width``). Eq 22 applied to consecutive steps gives,
+with :math:`\sigma = e^{\omega T}`,
 
 .. math::
 
@@ -159,7 +159,7 @@ class NominalStep:
         return self.length, -side_sign(landing_side) * self.width + self.drift
 
     def offset(self, stance_side: str) -> tuple[float, float]:
-        """Nominal DCM offset ``b_nom`` [m] at the start of a step on ``stance_side`` (eq 22, see module doc)."""
+        """Nominal DCM offset ``b_nom`` [m] at the start of a step on ``stance_side`` (eq 22)."""
         s = side_sign(stance_side)
         return (
             self.length / (self.sigma - 1.0),

@@ -49,7 +49,7 @@ from .lipm import NominalStep, nominal_step, other_side
 __all__ = ["DCMStepPlanner", "StepPlan"]
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class StepPlan:
     """Output of :meth:`DCMStepPlanner.plan` (world frame).
 
@@ -192,7 +192,7 @@ class DCMStepPlanner:
                 P[ip : ip + 2, ip_prev : ip_prev + 2] -= w_l
                 P[ip_prev : ip_prev + 2, ip : ip + 2] -= w_l
                 q[ip_prev : ip_prev + 2] += w_l @ l_ref
-            # DCM dynamics: p_k + b_k - p_{k-1} - sigma b_{k-1} = 0 (k > 1); k = 1 gets its eta column per tick.
+            # DCM dynamics: p_k + b_k - p_{k-1} - sigma b_{k-1} = 0 (k > 1); k = 1: eta column per tick.
             rows = slice(2 * (k - 1), 2 * k)
             A[rows, ip : ip + 2] = np.eye(2)
             A[rows, ib : ib + 2] = np.eye(2)
@@ -200,7 +200,9 @@ class DCMStepPlanner:
                 A[rows, ip_prev : ip_prev + 2] = -np.eye(2)
                 A[rows, ip_prev + 2 : ip_prev + 4] = -sigma * np.eye(2)
             # Kinematic limits l_min <= R_{k-1}^T (p_k - p_{k-1}) <= l_max.
-            y_lo, y_hi = (cfg.step_y_min, cfg.step_y_max) if landing == "left" else (-cfg.step_y_max, -cfg.step_y_min)
+            y_lo, y_hi = (
+                (cfg.step_y_min, cfg.step_y_max) if landing == "left" else (-cfg.step_y_max, -cfg.step_y_min)
+            )
             g_rows = 4 * (k - 1)
             G[g_rows : g_rows + 2, ip : ip + 2] = rot_prev.T
             G[g_rows + 2 : g_rows + 4, ip : ip + 2] = -rot_prev.T
@@ -294,12 +296,10 @@ class DCMStepPlanner:
         i_eta = self._i_eta
         eta = float(x[i_eta])
         T = math.log(eta) / self.omega
-        blocks = x[:i_eta].reshape(n_s, 4)
-        rot = np.array([[c, -s], [s, c]])
-        footholds = blocks[:, :2] @ rot.T
-        footholds[:, 0] += p0x
-        footholds[:, 1] += p0y
-        offsets = blocks[:, 2:] @ rot.T
+        # Rows of ``pairs`` alternate p_k, b_k (local frame); one product rotates them all to the world frame.
+        pairs = x[:i_eta].reshape(2 * n_s, 2) @ np.array([[c, s], [-s, c]])
+        footholds = pairs[0::2] + (p0x, p0y)
+        offsets = pairs[1::2]
         ex, ey = b0x * eta, b0y * eta
         dcm_end = np.array([p0x + c * ex - s * ey, p0y + s * ex + c * ey])
         return StepPlan(

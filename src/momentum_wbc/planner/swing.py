@@ -1,0 +1,285 @@
+r"""Swing-foot trajectories: quintic polynomials (eq 24) re-planned every tick, continuous in acceleration.
+
+Eq 24 is the fifth-order polynomial :math:`p_{ref}(t) = \sum_{i=0}^5 c_i t^i` on :math:`t_0 \le t \le T^*`. A
+quintic is fixed by position, velocity and acceleration at both ends, so each re-plan starts **from the
+reference's own state at the re-plan time** (not from the measured foot): the new polynomial then has the same
+position, velocity and acceleration as the old one at that instant, and the reference is C2 across every
+re-plan whatever the new target and touchdown time.
+
+Horizontal (x, y): one quintic from the current reference state to the target with the touchdown velocity
+``touchdown_velocity[:2]`` and zero acceleration at :math:`T^*`.
+
+Vertical (z): two quintic segments joined at the apex, at ``apex_fraction`` of the step:
+
+* lift: current state -> :math:`(z_{apex}, 0, a_{apex})` at :math:`t_{apex}`;
+* descent: :math:`(z_{apex}, 0, a_{apex})` -> :math:`(z_{target}, \dot z_{td}, 0)` at :math:`T^*`,
+
+with :math:`z_{apex} = \max(z_{lift\,off}, z_{target}) + h_{apex}` and the shared apex acceleration
+:math:`a_{apex} = -6 \min(\Delta z_{up} / D_{up}^2, \Delta z_{down} / D_{down}^2)`. For a segment from rest, a
+normalised end acceleration :math:`a D^2 / \Delta z` in :math:`[-6, 0]` keeps the quintic monotone (no
+overshoot above the apex, no dip below the ground); the two segments share position, velocity and
+acceleration at the apex, so z is C2 there too. Once the re-planned apex time is less than
+``min_segment_time`` ahead (or past), only the descent segment is re-planned, from the current state.
+
+Re-planning stops ``replan_cutoff`` before touchdown (a late target change would need large accelerations):
+the last polynomial is kept. After :math:`T^*` the reference keeps moving at the touchdown velocity (so a late
+contact is still searched for) with zero acceleration, which is C2 at :math:`T^*` since the end acceleration
+is zero.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_vector
+from ..exceptions import InputError
+
+__all__ = ["Quintic", "SwingConfig", "SwingTrajectory", "quintic_coefficients"]
+
+
+def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration: float) -> np.ndarray:
+    """Coefficients ``c_0..c_5`` of the quintic of eq 24 meeting position/velocity/acceleration at both ends.
+
+    ``p(tau) = sum_i c_i tau^i`` for ``tau`` in ``[0, duration]``, with ``p(0)=p0, p'(0)=v0, p''(0)=a0`` and
+    ``p(D)=p1, p'(D)=v1, p''(D)=a1``. Works per coordinate on arrays of any common shape ``(d,)``.
+
+    Returns:
+        Array of shape (6, d) (or (6,) for scalar boundary values).
+
+    Raises:
+        InputError: ``duration`` not finite and > 0.
+    """
+    dur = float(duration)
+    if not math.isfinite(dur) or dur <= 0.0:
+        raise InputError(f"duration={duration} but must be finite and > 0")
+    p0, v0, a0, p1, v1, a1 = (np.asarray(v, dtype=float) for v in (p0, v0, a0, p1, v1, a1))
+    d2, d3, d4, d5 = dur**2, dur**3, dur**4, dur**5
+    # Closed form of the 3x3 solve for c_3, c_4, c_5 after c_0 = p0, c_1 = v0, c_2 = a0 / 2.
+    dp = p1 - p0 - v0 * dur - 0.5 * a0 * d2
+    dv = v1 - v0 - a0 * dur
+    da = a1 - a0
+    c3 = (10.0 * dp - 4.0 * dv * dur + 0.5 * da * d2) / d3
+    c4 = (-15.0 * dp + 7.0 * dv * dur - da * d2) / d4
+    c5 = (6.0 * dp - 3.0 * dv * dur + 0.5 * da * d2) / d5
+    return np.stack([p0, v0, 0.5 * a0, c3, c4, c5])
+
+
+class Quintic:
+    """A quintic segment ``p(t) = sum c_i (t - t_start)^i`` on ``[t_start, t_start + duration]`` (eq 24).
+
+    Outside the interval it is extended with a constant acceleration of zero: before ``t_start`` it holds
+    the start state's position and velocity, after the end it moves at the end velocity.
+
+    Args:
+        t_start: start time [s].
+        duration: length of the segment [s], > 0.
+        start: ``(position, velocity, acceleration)`` at ``t_start``, arrays of shape (d,).
+        end: ``(position, velocity, acceleration)`` at the end.
+    """
+
+    def __init__(self, t_start: float, duration: float, start, end):
+        self.t_start = float(t_start)
+        self.duration = float(duration)
+        self.coeffs = quintic_coefficients(*start, *end, self.duration)
+        self._end = tuple(np.array(v, dtype=float) for v in end)
+        self._start = tuple(np.array(v, dtype=float) for v in start)
+
+    @property
+    def t_end(self) -> float:
+        """End time [s]."""
+        return self.t_start + self.duration
+
+    def __repr__(self) -> str:
+        return f"Quintic(t_start={self.t_start}, duration={self.duration}, coeffs={self.coeffs.tolist()})"
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity, acceleration at time ``t`` [s]."""
+        tau = float(t) - self.t_start
+        if tau > self.duration:
+            p1, v1, _ = self._end
+            return p1 + v1 * (tau - self.duration), v1.copy(), np.zeros_like(v1)
+        if tau < 0.0:
+            p0, v0, _ = self._start
+            return p0 + v0 * tau, v0.copy(), np.zeros_like(v0)
+        c = self.coeffs
+        pos = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
+        vel = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])))
+        acc = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]))
+        return pos, vel, acc
+
+
+@dataclass(frozen=True)
+class SwingConfig:
+    """Swing trajectory parameters.
+
+    Attributes:
+        apex_height: foot clearance above the higher of lift-off and target heights [m] (BRUCE: 0.035).
+        apex_fraction: time of the apex as a fraction of the step duration (0.5: mid-swing).
+        touchdown_velocity: foot velocity at the planned touchdown, world frame [m/s]; a small downward
+            z-velocity makes contact happen even if the ground is slightly lower than expected.
+        replan_cutoff: no re-planning in the last ``replan_cutoff`` seconds before touchdown (BRUCE: 0.05).
+        min_segment_time: below this time to the apex, only the descent segment is re-planned [s].
+    """
+
+    apex_height: float = 0.035
+    apex_fraction: float = 0.5
+    touchdown_velocity: tuple[float, float, float] = (0.0, 0.0, -0.05)
+    replan_cutoff: float = 0.05
+    min_segment_time: float = 0.01
+
+    def __post_init__(self):
+        if not (math.isfinite(self.apex_height) and self.apex_height > 0.0):
+            raise InputError(f"apex_height={self.apex_height} but must be finite and > 0")
+        if not 0.0 < self.apex_fraction < 1.0:
+            raise InputError(f"apex_fraction={self.apex_fraction} but must lie in (0, 1)")
+        if len(self.touchdown_velocity) != 3 or not all(math.isfinite(v) for v in self.touchdown_velocity):
+            raise InputError(f"touchdown_velocity={self.touchdown_velocity} but must be three finite numbers")
+        if not (math.isfinite(self.replan_cutoff) and self.replan_cutoff >= 0.0):
+            raise InputError(f"replan_cutoff={self.replan_cutoff} but must be finite and >= 0")
+        if not (math.isfinite(self.min_segment_time) and self.min_segment_time > 0.0):
+            raise InputError(f"min_segment_time={self.min_segment_time} but must be finite and > 0")
+
+
+class SwingTrajectory:
+    """Swing-foot reference from lift-off to touchdown, re-planned towards moving targets (eq 24).
+
+    Usage: :meth:`start` at lift-off, :meth:`replan` every tick with the planner's new foothold and touchdown
+    time, :meth:`evaluate` for the reference fed to the WBC. Positions are 3-D, world frame.
+
+    Args:
+        config: swing parameters.
+    """
+
+    def __init__(self, config: SwingConfig | None = None):
+        self.config = config if config is not None else SwingConfig()
+        self._xy: Quintic | None = None
+        self._z_up: Quintic | None = None
+        self._z_down: Quintic | None = None
+        self.t_liftoff = 0.0
+        self.t_touchdown = 0.0
+        self.z_liftoff = 0.0
+        self.target = np.zeros(3)
+
+    def __repr__(self) -> str:
+        return (
+            f"SwingTrajectory(config={self.config!r}, t_liftoff={self.t_liftoff}, "
+            f"t_touchdown={self.t_touchdown}, target={self.target.tolist()})"
+        )
+
+    @property
+    def started(self) -> bool:
+        """True once :meth:`start` has been called."""
+        return self._xy is not None
+
+    @property
+    def t_apex(self) -> float:
+        """Apex time [s] for the current touchdown time."""
+        return self.t_liftoff + self.config.apex_fraction * (self.t_touchdown - self.t_liftoff)
+
+    def start(self, t: float, position, target, t_touchdown: float, velocity=None, acceleration=None) -> None:
+        """Begin a swing at lift-off time ``t`` from the measured foot state.
+
+        Args:
+            t: lift-off time [s].
+            position: foot position at lift-off [m], shape (3,).
+            target: touchdown position [m], shape (3,).
+            t_touchdown: planned touchdown time [s], > ``t``.
+            velocity: foot velocity at lift-off [m/s] (default zero).
+            acceleration: foot acceleration at lift-off [m/s^2] (default zero).
+
+        Raises:
+            InputError: wrong shapes, non-finite values, or ``t_touchdown <= t``.
+        """
+        t = _time(t, "t")
+        pos = as_vector(position, "position", 3)
+        vel = np.zeros(3) if velocity is None else as_vector(velocity, "velocity", 3)
+        acc = np.zeros(3) if acceleration is None else as_vector(acceleration, "acceleration", 3)
+        t_td = _time(t_touchdown, "t_touchdown")
+        if t_td <= t:
+            raise InputError(f"t_touchdown={t_td} but must be later than the lift-off time t={t}")
+        self.t_liftoff = t
+        self.z_liftoff = float(pos[2])
+        self._plan(t, (pos, vel, acc), as_vector(target, "target", 3), t_td)
+
+    def replan(self, t: float, target, t_touchdown: float, state=None) -> bool:
+        """Re-plan towards a new target and touchdown time from the reference state at ``t`` (C2).
+
+        Args:
+            t: current time [s].
+            target: new touchdown position [m], shape (3,).
+            t_touchdown: new planned touchdown time [s].
+            state: optional ``(position, velocity, acceleration)`` to start from instead of the reference's
+                own state at ``t`` (continuity is then the caller's responsibility).
+
+        Returns:
+            True if re-planned; False inside the last ``replan_cutoff`` seconds (of the old or the new
+            touchdown time) or when ``t_touchdown`` is not after ``t``: the previous polynomials are kept.
+
+        Raises:
+            InputError: :meth:`start` not called, or non-finite / wrong-shape input.
+        """
+        if not self.started:
+            raise InputError("replan() called before start(): no swing trajectory to re-plan")
+        t = _time(t, "t")
+        tgt = as_vector(target, "target", 3)
+        t_td = _time(t_touchdown, "t_touchdown")
+        cutoff = self.config.replan_cutoff
+        if t >= self.t_touchdown - cutoff or t >= t_td - cutoff or t_td <= t:
+            return False
+        if state is None:
+            start = self.evaluate(t)
+        else:
+            start = tuple(
+                as_vector(v, name, 3)
+                for v, name in zip(state, ("position", "velocity", "acceleration"), strict=True)
+            )
+        self._plan(t, start, tgt, t_td)
+        return True
+
+    def _plan(self, t: float, start, target: np.ndarray, t_td: float) -> None:
+        cfg = self.config
+        pos, vel, acc = start
+        v_td = np.asarray(cfg.touchdown_velocity, dtype=float)
+        self.t_touchdown = t_td
+        self.target = target.copy()
+        self._xy = Quintic(t, t_td - t, (pos[:2], vel[:2], acc[:2]), (target[:2], v_td[:2], np.zeros(2)))
+        t_apex = self.t_apex
+        z_apex = max(self.z_liftoff, float(target[2])) + cfg.apex_height
+        z_end = (np.array([target[2]]), v_td[2:], np.zeros(1))
+        if t_apex - t >= cfg.min_segment_time:
+            d_up, d_down = t_apex - t, t_td - t_apex
+            rise = max(z_apex - float(pos[2]), 0.0)
+            fall = z_apex - float(target[2])
+            a_apex = -6.0 * min(rise / d_up**2, fall / d_down**2)
+            apex = (np.array([z_apex]), np.zeros(1), np.array([a_apex]))
+            self._z_up = Quintic(t, d_up, (pos[2:], vel[2:], acc[2:]), apex)
+            self._z_down = Quintic(t_apex, d_down, apex, z_end)
+        else:
+            self._z_up = None
+            self._z_down = Quintic(t, t_td - t, (pos[2:], vel[2:], acc[2:]), z_end)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reference position, velocity and acceleration at ``t`` [s], each shape (3,), world frame.
+
+        Raises:
+            InputError: :meth:`start` not called.
+        """
+        if self._xy is None or self._z_down is None:
+            raise InputError("evaluate() called before start(): no swing trajectory")
+        pxy, vxy, axy = self._xy.evaluate(t)
+        seg = self._z_up if self._z_up is not None and t < self._z_up.t_end else self._z_down
+        pz, vz, az = seg.evaluate(t)
+        return np.concatenate([pxy, pz]), np.concatenate([vxy, vz]), np.concatenate([axy, az])
+
+
+def _time(value, name: str) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name}={value!r} but should be a finite time in [s]") from err
+    if not math.isfinite(val):
+        raise InputError(f"{name}={value!r} but should be a finite time in [s]")
+    return val
