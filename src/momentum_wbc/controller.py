@@ -192,15 +192,16 @@ class BipedController:
             touched = bool(contacts[robot.foot_point_index[sw]].any())
             if (touched and t_in >= cfg.touchdown_min_fraction * g.T) or t_in >= g.T + cfg.touchdown_timeout:
                 g.stance_side = FEET[sw]
+                g.heading = g.target_yaw
                 self._begin_step(t)
                 st, sw = sw, st
                 t_in = 0.0
             xi = robot.com[:2] + robot.vcom[:2] / self.omega
             tp = time.perf_counter()
             if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
-                plan = self.planner.plan(
-                    xi, g.stance_anchor[:2], self._foot_yaw(st), g.stance_side, t_in, cmd
-                )
+                # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
+                # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
+                plan = self.planner.plan(xi, g.stance_anchor[:2], g.heading, g.stance_side, t_in, cmd)
                 self.last_plan = plan
                 g.T = float(plan.T)
                 g.target = plan.footholds[0].copy()
