@@ -70,8 +70,8 @@ def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration: float) -> np.ndarray:
 class Quintic:
     """A quintic segment ``p(t) = sum c_i (t - t_start)^i`` on ``[t_start, t_start + duration]`` (eq 24).
 
-    Outside the interval it is extended with a constant acceleration of zero: before ``t_start`` it holds
-    the start state's position and velocity, after the end it moves at the end velocity.
+    Outside the interval it is extended with the boundary acceleration held constant, which keeps it C2 at
+    both ends (for a swing, whose end acceleration is zero, the foot keeps the touchdown velocity).
 
     Args:
         t_start: start time [s].
@@ -99,11 +99,12 @@ class Quintic:
         """Position, velocity, acceleration at time ``t`` [s]."""
         tau = float(t) - self.t_start
         if tau > self.duration:
-            p1, v1, _ = self._end
-            return p1 + v1 * (tau - self.duration), v1.copy(), np.zeros_like(v1)
+            p1, v1, a1 = self._end
+            dt = tau - self.duration
+            return p1 + dt * (v1 + 0.5 * dt * a1), v1 + dt * a1, a1.copy()
         if tau < 0.0:
-            p0, v0, _ = self._start
-            return p0 + v0 * tau, v0.copy(), np.zeros_like(v0)
+            p0, v0, a0 = self._start
+            return p0 + tau * (v0 + 0.5 * tau * a0), v0 + tau * a0, a0.copy()
         c = self.coeffs
         pos = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
         vel = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])))

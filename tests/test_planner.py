@@ -1,0 +1,402 @@
+"""Tests of the DCM step planner (eq 23) and the LIPM/DCM utilities (eqs 18-22)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import qpsolvers
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from momentum_wbc.exceptions import InputError
+from momentum_wbc.planner import (
+    DCMStepPlanner,
+    PlannerConfig,
+    dcm,
+    dcm_offset,
+    dcm_trajectory,
+    dcm_velocity,
+    lipm_omega,
+    nominal_step,
+)
+from momentum_wbc.qp import QPResult
+
+CFG = PlannerConfig()
+OMEGA = math.sqrt(9.81 / 0.365)
+
+
+def rot(a):
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+
+def steady_dcm(p0, yaw, side, t0, command=(0.0, 0.0, 0.0), cfg=CFG):
+    """DCM of the periodic nominal gait at time t0 of a step on p0 (eq 21 from the nominal offset)."""
+    b = rot(yaw) @ np.array(nominal_step(cfg, command).offset(side))
+    return np.asarray(p0) + b * math.exp(cfg.omega * t0)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return DCMStepPlanner(CFG)
+
+
+# --- LIPM / DCM utilities -------------------------------------------------------------------------------
+def test_omega_and_dcm_relations():
+    assert lipm_omega(0.365) == pytest.approx(OMEGA)
+    assert CFG.omega == pytest.approx(OMEGA)
+    x, xd = np.array([0.1, -0.02]), np.array([0.3, 0.1])
+    xi = dcm(x, xd, OMEGA)
+    np.testing.assert_allclose(xi, x + xd / OMEGA)
+    p = np.array([0.05, 0.0])
+    np.testing.assert_allclose(dcm_velocity(xi, p, OMEGA), OMEGA * (xi - p))
+    # eq 21 solves eq 20: finite-difference derivative equals omega (xi - p).
+    t, h = 0.1, 1e-6
+    d = (dcm_trajectory(xi, p, OMEGA, t + h) - dcm_trajectory(xi, p, OMEGA, t - h)) / (2 * h)
+    np.testing.assert_allclose(d, OMEGA * (dcm_trajectory(xi, p, OMEGA, t) - p), rtol=1e-6)
+    assert dcm_trajectory(xi, p, OMEGA, np.array([0.0, 0.1])).shape == (2, 2)
+    np.testing.assert_allclose(dcm_offset(xi, p), xi - p)
+
+
+def test_nominal_offsets_are_periodic():
+    """Eq 22: b_{k+1} = b_k e^{omega T} - l_{k+1} for the nominal offsets and steps of a command."""
+    for command in [(0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (0.2, 0.1, 0.0), (-0.2, -0.15, 0.0)]:
+        nom = nominal_step(CFG, command)
+        for stance, landing in (("right", "left"), ("left", "right")):
+            b_k = np.array(nom.offset(stance))
+            b_next = np.array(nom.offset(landing))
+            l_next = np.array(nom.step(landing))
+            np.testing.assert_allclose(b_k * nom.sigma - l_next, b_next, atol=1e-12)
+
+
+def test_nominal_step_in_place_and_signs():
+    nom = nominal_step(CFG)
+    assert nom.length == 0.0 and nom.drift == 0.0 and nom.duration == 0.24 and nom.width == 0.14
+    assert nom.sigma == pytest.approx(math.exp(OMEGA * 0.24))
+    # Right stance: the DCM sits inside (to the left of) the stance foot, by w / (1 + sigma).
+    assert nom.offset("right")[1] == pytest.approx(0.14 / (1 + nom.sigma))
+    assert nom.offset("left")[1] == pytest.approx(-0.14 / (1 + nom.sigma))
+    assert nom.step("left") == (0.0, 0.14) and nom.step("right") == (0.0, -0.14)
+
+
+def test_nominal_step_respects_limits():
+    fast = nominal_step(CFG, (2.0, 1.0, 5.0))
+    assert fast.duration == pytest.approx(CFG.t_min)  # shortened to fit the length limit, down to t_min
+    assert fast.length == pytest.approx(CFG.step_x_max)
+    assert abs(fast.drift) <= 0.06 + 1e-12 and fast.yaw_step == CFG.max_yaw_step
+    mid = nominal_step(CFG, (0.9, 0.0, 0.0))
+    assert mid.duration == pytest.approx(0.2 / 0.9) and mid.length == pytest.approx(0.2)
+
+
+# --- step planner ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("side", ["right", "left"])
+@pytest.mark.parametrize("t0", [0.0, 0.08, 0.2])
+def test_zero_velocity_steady_state_steps_in_place(planner, side, t0):
+    p0 = np.array([0.4, -0.07 if side == "right" else 0.07])
+    plan = planner.plan(steady_dcm(p0, 0.0, side, t0), p0, 0.0, side, t0, (0.0, 0.0, 0.0))
+    assert plan.found
+    assert plan.T == pytest.approx(0.24, abs=1e-7)
+    assert plan.time_remaining == pytest.approx(0.24 - t0, abs=1e-7)
+    s = 1.0 if side == "right" else -1.0
+    expect_y = [p0[1] + s * 0.14, p0[1], p0[1] + s * 0.14]
+    np.testing.assert_allclose(plan.footholds[:, 0], p0[0], atol=1e-7)
+    np.testing.assert_allclose(plan.footholds[:, 1], expect_y, atol=1e-7)
+    b_in = 0.14 / (1 + math.exp(OMEGA * 0.24))
+    np.testing.assert_allclose(plan.offsets[:, 1], [-s * b_in, s * b_in, -s * b_in], atol=1e-7)
+    np.testing.assert_allclose(plan.offsets[:, 0], 0.0, atol=1e-7)
+    assert plan.sides == (("left", "right", "left") if side == "right" else ("right", "left", "right"))
+
+
+def test_closed_loop_lipm_stays_periodic():
+    """Integrate eq 20 under the planner's footholds and timing: the gait stays on the nominal cycle."""
+    pl = DCMStepPlanner(CFG)
+    dt = 0.002
+    p0, side, t0 = np.array([0.0, -0.07]), "right", 0.0
+    xi = steady_dcm(p0, 0.0, side, 0.0)
+    durations, ys = [], []
+    for _ in range(6):
+        while True:
+            plan = pl.plan(xi, p0, 0.0, side, t0)
+            if t0 + dt >= plan.T - 1e-9:
+                break
+            xi = p0 + (xi - p0) * math.exp(OMEGA * dt)
+            t0 += dt
+        rest = plan.T - t0
+        xi = p0 + (xi - p0) * math.exp(OMEGA * rest)
+        durations.append(t0 + rest)
+        p0, side, t0 = plan.footholds[0].copy(), plan.sides[0], 0.0
+        ys.append(p0[1])
+    np.testing.assert_allclose(durations, 0.24, atol=1e-6)
+    np.testing.assert_allclose(np.abs(ys), 0.07, atol=1e-6)
+
+
+def test_walking_command_gives_nominal_gait(planner):
+    command = (0.3, 0.05, 0.0)
+    nom = nominal_step(CFG, command)
+    p0, yaw = np.array([1.0, 2.0]), 0.7
+    plan = planner.plan(steady_dcm(p0, yaw, "left", 0.05, command), p0, yaw, "left", 0.05, command)
+    steps = np.diff(np.vstack([p0, plan.footholds]), axis=0) @ rot(yaw)  # in the heading frame
+    np.testing.assert_allclose(steps[:, 0], nom.length, atol=1e-7)
+    np.testing.assert_allclose(
+        steps[:, 1], [-0.14 + nom.drift, 0.14 + nom.drift, -0.14 + nom.drift], atol=1e-7
+    )
+    assert plan.T == pytest.approx(nom.duration, abs=1e-7)
+
+
+def closed_form(cfg, xi, p0, yaw, side, t0, command):
+    """Equality-constrained least squares of eq 23 built independently in the world frame, solved by KKT."""
+    n_s = cfg.horizon
+    nom = nominal_step(cfg, command)
+    sig = math.exp(cfg.omega * nom.duration)
+    R = rot(yaw)
+    n = 4 * n_s + 1
+    rows, refs, weights = [], [], []
+    E, f = np.zeros((2 * n_s, n)), np.zeros(2 * n_s)
+    for k in range(1, n_s + 1):
+        landing = ("left" if side == "right" else "right") if k % 2 else side
+        s = 1.0 if landing == "right" else -1.0  # stance side of step k is the landing foot
+        b_nom = np.array([nom.length / (sig - 1), s * nom.width / (1 + sig) + nom.drift / (sig - 1)])
+        l_nom = np.array([nom.length, -s * nom.width + nom.drift])
+        ip, ib = 4 * (k - 1), 4 * (k - 1) + 2
+        for axis in range(2):
+            r = np.zeros(n)
+            r[ib + axis] = 1.0
+            rows.append(r)
+            refs.append((R @ b_nom)[axis])
+            weights.append(cfg.weight_offset[axis])
+            r = np.zeros(n)
+            r[ip + axis] = 1.0
+            ref = (R @ l_nom)[axis]
+            if k > 1:
+                r[ip - 4 + axis] = -1.0
+            else:
+                ref += p0[axis]
+            rows.append(r)
+            refs.append(ref)
+            weights.append(cfg.weight_step[axis])
+            e = 2 * (k - 1) + axis
+            E[e, ip + axis] = E[e, ib + axis] = 1.0
+            if k == 1:
+                E[e, -1] = -(xi[axis] - p0[axis]) * math.exp(-cfg.omega * t0)
+                f[e] = p0[axis]
+            else:
+                E[e, ip - 4 + axis] = -1.0
+                E[e, ip - 2 + axis] = -sig
+    r = np.zeros(n)
+    r[-1] = 1.0
+    rows.append(r)
+    refs.append(sig)
+    weights.append(cfg.weight_eta)
+    S, y, W = np.array(rows), np.array(refs), np.diag(weights)
+    kkt = np.block([[S.T @ W @ S, E.T], [E, np.zeros((2 * n_s, 2 * n_s))]])
+    sol = np.linalg.solve(kkt, np.concatenate([S.T @ W @ y, f]))
+    return sol[:n]
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 3, 5])
+def test_unconstrained_solution_equals_closed_form(horizon):
+    cfg = PlannerConfig(horizon=horizon)
+    pl = DCMStepPlanner(cfg)
+    rng = np.random.default_rng(horizon)
+    for _ in range(5):
+        yaw = rng.uniform(-np.pi, np.pi)
+        side = ["right", "left"][rng.integers(2)]
+        p0 = rng.uniform(-1, 1, 2)
+        command = (rng.uniform(-0.2, 0.3), rng.uniform(-0.1, 0.1), 0.0)
+        t0 = rng.uniform(0.0, 0.1)
+        xi = steady_dcm(p0, yaw, side, t0, command, cfg) + rng.uniform(-0.01, 0.01, 2)
+        plan = pl.plan(xi, p0, yaw, side, t0, command)
+        x = closed_form(cfg, xi, p0, yaw, side, t0, command)
+        # Inequalities must be inactive for the comparison to be meaningful.
+        assert math.exp(OMEGA * 0.18) + 1e-3 < x[-1] < math.exp(OMEGA * 0.30) - 1e-3
+        blocks = x[:-1].reshape(horizon, 4)
+        np.testing.assert_allclose(plan.footholds, blocks[:, :2], atol=1e-7)
+        np.testing.assert_allclose(plan.offsets, blocks[:, 2:], atol=1e-7)
+        assert plan.eta == pytest.approx(x[-1], abs=1e-7)
+
+
+def check_eq23_constraints(cfg, plan, xi, p0, yaw, side, t0, command, tol=1e-6):
+    nom = nominal_step(cfg, command)
+    sig = math.exp(cfg.omega * nom.duration)
+    # Intra-step DCM dynamics: p_1 + b_1 = p_0 + (xi - p_0) e^{-omega t0} eta.
+    np.testing.assert_allclose(
+        plan.footholds[0] + plan.offsets[0], p0 + (xi - p0) * math.exp(-cfg.omega * t0) * plan.eta, atol=tol
+    )
+    prev_p, prev_yaw = p0, yaw
+    for k in range(cfg.horizon):
+        if k > 0:  # inter-step dynamics
+            np.testing.assert_allclose(
+                plan.footholds[k] + plan.offsets[k],
+                plan.footholds[k - 1] + plan.offsets[k - 1] * sig,
+                atol=tol * (1 + sig),
+            )
+        step = rot(prev_yaw).T @ (plan.footholds[k] - prev_p)
+        lo_y, hi_y = (
+            (cfg.step_y_min, cfg.step_y_max)
+            if plan.sides[k] == "left"
+            else (-cfg.step_y_max, -cfg.step_y_min)
+        )
+        assert cfg.step_x_min - tol <= step[0] <= cfg.step_x_max + tol
+        assert lo_y - tol <= step[1] <= hi_y + tol
+        prev_p, prev_yaw = plan.footholds[k], plan.yaws[k]
+    t_lo = max(cfg.t_min, t0)
+    assert (
+        math.exp(cfg.omega * t_lo) * (1 - 1e-9)
+        <= plan.eta
+        <= math.exp(cfg.omega * max(cfg.t_max, t_lo)) * (1 + 1e-9)
+    )
+    assert plan.T >= t0 - 1e-9
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    xi_off=st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4)),
+    p0=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+    yaw=st.floats(-math.pi, math.pi),
+    side=st.sampled_from(["right", "left"]),
+    t0=st.floats(0.0, 0.4),
+    command=st.tuples(st.floats(-0.6, 0.6), st.floats(-0.3, 0.3), st.floats(-1.5, 1.5)),
+)
+def test_random_states_satisfy_every_constraint(xi_off, p0, yaw, side, t0, command):
+    pl = _shared_planner()
+    p0 = np.array(p0)
+    xi = p0 + np.array(xi_off)
+    plan = pl.plan(xi, p0, yaw, side, t0, command)
+    assert plan.found, plan.status
+    assert np.all(np.isfinite(plan.footholds)) and np.all(np.isfinite(plan.offsets))
+    check_eq23_constraints(CFG, plan, xi, p0, yaw, side, t0, command)
+
+
+_PLANNER: list[DCMStepPlanner] = []
+
+
+def _shared_planner() -> DCMStepPlanner:
+    if not _PLANNER:
+        _PLANNER.append(DCMStepPlanner(CFG))
+    return _PLANNER[0]
+
+
+def test_forward_push_shortens_current_step(planner):
+    """Timing adaptation: a DCM pushed forward gives a shorter current step (eq 23 adapts only this one).
+
+    With eq 23 as written the later steps keep T_nom. For a moderate push the first step absorbs the push
+    (a longer step, slightly shorter duration) and later steps are in place again; for a large push the
+    first step saturates at l_max, the duration drops to T_min, and the next step is lengthened in space.
+    """
+    p0, t0 = np.array([0.0, -0.07]), 0.08
+    nominal = planner.plan(steady_dcm(p0, 0.0, "right", t0), p0, 0.0, "right", t0)
+    b_nom = np.array(nominal_step(CFG).offset("right"))
+    small = planner.plan(steady_dcm(p0, 0.0, "right", t0) + [0.05, 0.0], p0, 0.0, "right", t0)
+    assert small.T < nominal.T - 1e-3
+    assert small.footholds[0, 0] > 0.05  # the step lengthens to catch the DCM
+    # Later offsets return to nominal within the horizon (here by the last step, to 0.1 mm).
+    np.testing.assert_allclose(
+        small.offsets[-1], [0.0, b_nom[1]] if CFG.horizon % 2 == 0 else [0.0, -b_nom[1]], atol=1e-4
+    )
+    big = planner.plan(steady_dcm(p0, 0.0, "right", t0) + [0.15, 0.0], p0, 0.0, "right", t0)
+    assert big.T == pytest.approx(CFG.t_min, abs=1e-6)
+    assert big.footholds[0, 0] == pytest.approx(CFG.step_x_max, abs=1e-6)
+    assert big.footholds[1, 0] - big.footholds[0, 0] > 0.05  # next step longer than nominal (0)
+    assert abs(big.offsets[-1, 0]) < 2e-3
+
+
+def test_backward_push_is_mirrored(planner):
+    p0, t0 = np.array([0.0, -0.07]), 0.08
+    plan = planner.plan(steady_dcm(p0, 0.0, "right", t0) - [0.05, 0.0], p0, 0.0, "right", t0)
+    assert plan.T < 0.24 and plan.footholds[0, 0] < -0.05
+
+
+def test_elapsed_time_beyond_bounds_clamps_duration(planner):
+    p0 = np.array([0.0, -0.07])
+    late = planner.plan(steady_dcm(p0, 0.0, "right", 0.25), p0, 0.0, "right", 0.25)
+    assert late.T >= 0.25 - 1e-9
+    overdue = planner.plan(steady_dcm(p0, 0.0, "right", 0.35), p0, 0.0, "right", 0.35)
+    assert overdue.T == pytest.approx(0.35, abs=1e-9) and overdue.time_remaining == pytest.approx(
+        0.0, abs=1e-9
+    )
+
+
+@pytest.mark.parametrize("solver", ["proxqp", "osqp"])
+def test_other_backends_agree(solver):
+    if solver not in qpsolvers.available_solvers:
+        pytest.skip(f"{solver} not installed")
+    p0 = np.array([0.0, -0.07])
+    xi = steady_dcm(p0, 0.0, "right", 0.1) + [0.15, 0.02]
+    ref = DCMStepPlanner(CFG).plan(xi, p0, 0.0, "right", 0.1)
+    other = DCMStepPlanner(PlannerConfig(solver=solver))
+    for _ in range(3):  # warm-started repeats agree too
+        plan = other.plan(xi, p0, 0.0, "right", 0.1)
+        assert plan.found
+        np.testing.assert_allclose(plan.footholds, ref.footholds, atol=1e-5)
+        assert plan.T == pytest.approx(ref.T, abs=1e-5)
+
+
+def test_qp_failure_falls_back(monkeypatch):
+    pl = DCMStepPlanner(CFG)
+    p0 = np.array([0.0, -0.07])
+    xi = steady_dcm(p0, 0.0, "right", 0.05) + [0.03, 0.0]
+    good = pl.plan(xi, p0, 0.0, "right", 0.05)
+    prev_x = pl.qp.x_prev
+    monkeypatch.setattr(
+        pl.qp, "solve", lambda: QPResult(prev_x, False, "infeasible", "daqp", 0.0, None, True)
+    )
+    same_step = pl.plan(xi, p0, 0.0, "right", 0.06)
+    assert not same_step.found
+    np.testing.assert_allclose(same_step.footholds, good.footholds, atol=1e-6)
+    monkeypatch.setattr(pl.qp, "solve", lambda: QPResult(None, False, "infeasible", "daqp", 0.0, None, True))
+    nominal = pl.plan(xi, p0, 0.0, "right", 0.06)
+    assert not nominal.found and nominal.T == pytest.approx(0.24)
+    np.testing.assert_allclose(nominal.footholds[0], [0.0, 0.07], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"xi": [0.0, 0.0, 0.0]},
+        {"xi": [np.nan, 0.0]},
+        {"stance_pos": "ab"},
+        {"stance_pos": np.zeros((2, 1))},
+        {"stance_yaw": np.inf},
+        {"stance_side": "middle"},
+        {"t0": -0.01},
+        {"t0": None},
+        {"command": (0.1, 0.0)},
+        {"command": (0.1, np.nan, 0.0)},
+    ],
+)
+def test_bad_input_raises_value_error(planner, kwargs):
+    args = {
+        "xi": [0.0, -0.04],
+        "stance_pos": [0.0, -0.07],
+        "stance_yaw": 0.0,
+        "stance_side": "right",
+        "t0": 0.05,
+        "command": (0.0, 0.0, 0.0),
+    }
+    args.update(kwargs)
+    with pytest.raises(ValueError):
+        planner.plan(**args)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"horizon": 0},
+        {"horizon": 6},
+        {"t_min": 0.3, "t_max": 0.2},
+        {"step_duration": 0.5},
+        {"weight_offset": (1.0, -1.0)},
+        {"com_height": 0.0},
+        {"step_y_min": 0.3},
+    ],
+)
+def test_bad_config_raises_input_error(kwargs):
+    with pytest.raises(InputError):
+        PlannerConfig(**kwargs)
+
+
+def test_config_defaults_are_the_papers():
+    cfg = PlannerConfig()
+    assert cfg.weight_offset == (100.0, 100.0) and cfg.weight_step == (1.0, 1.0) and cfg.weight_eta == 0.1
+    assert cfg.horizon == 3 and (cfg.t_min, cfg.t_max) == (0.18, 0.30)
