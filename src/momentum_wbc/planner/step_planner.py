@@ -148,11 +148,48 @@ class DCMStepPlanner:
         self._sides: tuple[str, ...] = ()
         self._rel_yaws = np.zeros(n_s)
         self._nominal_x = np.zeros(self.n_var)
+        self._cache: dict[tuple, tuple] = {}
+
+    #: Number of (stance side, command) problem structures kept, so that alternating feet at a constant
+    #: command costs a few array copies instead of a rebuild at every touchdown.
+    cache_size = 8
 
     def __repr__(self) -> str:
         return f"DCMStepPlanner(config={self.config!r})"
 
     # --- problem construction (only when the stance side or the command changes) ----------------------
+    def _load(self, stance_side: str, command: tuple[float, float, float]) -> None:
+        """Install the QP data of (side, command), from the cache or by :meth:`_build`."""
+        key = (stance_side, command)
+        qp = self.qp
+        cached = self._cache.get(key)
+        if cached is None:
+            self._build(stance_side, command)
+            if len(self._cache) >= self.cache_size:
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[key] = (
+                qp.P.copy(),
+                qp.q.copy(),
+                qp.A.copy(),
+                qp.G.copy(),
+                qp.h.copy(),
+                self._nominal,
+                self._sides,
+                self._rel_yaws,
+                self._nominal_x,
+            )
+        else:
+            P, q, A, G, h, self._nominal, self._sides, self._rel_yaws, self._nominal_x = cached
+            np.copyto(qp.P, P)
+            np.copyto(qp.q, q)
+            np.copyto(qp.A, A)
+            np.copyto(qp.G, G)
+            np.copyto(qp.h, h)
+            qp.b[:] = 0.0
+        self._key = key
+        self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
+        qp.reset()
+
     def _build(self, stance_side: str, command: tuple[float, float, float]) -> None:
         cfg = self.config
         n_s = self.horizon
@@ -225,9 +262,6 @@ class DCMStepPlanner:
         self._sides = tuple(sides)
         self._rel_yaws = nom.yaw_step * np.arange(1, n_s + 1)
         self._nominal_x = x_nom
-        self._key = (stance_side, command)
-        self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
-        self.qp.reset()
 
     # --- the 500 Hz path -------------------------------------------------------------------------------
     def plan(self, xi, stance_pos, stance_yaw: float, stance_side: str, t0: float, command=(0.0, 0.0, 0.0)):
@@ -262,7 +296,7 @@ class DCMStepPlanner:
         else:
             cmd = _command(command)
         if self._key != (stance_side, cmd):
-            self._build(stance_side, cmd)
+            self._load(stance_side, cmd)
         cfg, omega = self.config, self.omega
         # Current DCM offset in the stance heading frame, brought back to the start of the step (eq 21).
         c, s = math.cos(yaw), math.sin(yaw)
