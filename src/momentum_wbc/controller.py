@@ -27,7 +27,7 @@ from ._validation import as_vector
 from .exceptions import InputError
 from .model.base import FEET
 from .planner import DCMStepPlanner, PlannerConfig
-from ._swing import SwingTrajectory
+from .planner.swing import SwingConfig, SwingTrajectory
 from .wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
 
 LOGGER = logging.getLogger(__name__)
@@ -42,25 +42,31 @@ class ControllerConfig:
     Attributes:
         dt: control period [s] (paper: 500 Hz).
         com_height: CoM height reference above the stance sole [m] (BRUCE planner: 0.365).
-        swing_height: swing apex above the lift-off height [m] (BRUCE: 0.035).
+        swing: swing-trajectory configuration (apex 0.035 m, re-planning cut-off 0.05 s as BRUCE).
         touchdown_min_fraction: a swing-foot contact ends the step only after this fraction of the planned
             duration (earlier contacts are the lift-off scuffing the ground).
         touchdown_timeout: a step ends at ``T + touchdown_timeout`` without contact [s].
         replan_stop: stop re-planning this long before the planned touchdown [s] (BRUCE: 0.05).
-        touchdown_velocity: downward swing-foot speed at the planned touchdown [m/s].
         standing_kp, standing_kd: horizontal CoM PD in double support [N/m], [N s/m].
-        wbc: WBC configuration.
+        velocity_integral_gain: per-step integral gain of the commanded velocity against the measured mean
+            CoM velocity of each step (heading frame); the planner receives the corrected command. Not in
+            the paper: the LIPM of eqs 18-23 puts the CoP at the foot centre, but BRUCE's legs carry 31 % of
+            its mass and the moment that lifts and swings them moves the centroidal moment pivot about
+            1.2 cm behind the foot centre on average, so that without it the robot walks about 0.15 m/s
+            faster than commanded (docs/controller.md). 0 disables it.
+        velocity_correction_limit: bound on that correction [m/s].
         planner: planner configuration.
         observer_gains: observer gains ``[K_1..K_r]`` for the momentum observers (None: library default).
     """
 
     dt: float = 0.002
     com_height: float = 0.365
-    swing_height: float = 0.035
     touchdown_min_fraction: float = 0.5
     touchdown_timeout: float = 0.02
     replan_stop: float = 0.05
-    touchdown_velocity: float = 0.0
+    swing: SwingConfig = field(default_factory=SwingConfig)
+    velocity_integral_gain: float = 0.3
+    velocity_correction_limit: float = 0.3
     standing_kp: float = 100.0
     standing_kd: float = 50.0
     wbc: WBCConfig = field(default_factory=WBCConfig)
@@ -103,13 +109,18 @@ class BipedController:
         self.planner = DCMStepPlanner(cfg.planner)
         self.omega = cfg.planner.omega
         self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits)
-        self.swing = SwingTrajectory()
+        self.swing = SwingTrajectory(cfg.swing)
         self.gait = GaitState(T=cfg.planner.step_duration)
         self.observer = None
         if mode != "standard":
             from .observer_wiring import make_observer
 
             self.observer = make_observer(robot, mode, cfg.dt, cfg.observer_gains)
+        #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
+        self.velocity_correction = np.zeros(2)
+        self._velocity_integral = np.zeros(2)
+        self._td_com = None
+        self._td_time = 0.0
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
         self._initialized = False
@@ -150,8 +161,30 @@ class BipedController:
         g.target = self._foot_center(sw)[:2].copy()
         g.target_yaw = self._foot_yaw(sw)
         p = robot.foot_pos[sw]
-        self.swing.reset(p, np.zeros(3), np.zeros(3), t)
-        self.swing_lift_z = float(p[2])
+        self.swing.start(t, p, self._foot_target(), t + g.T)
+
+    def _foot_target(self) -> np.ndarray:
+        """Foot-frame target such that the foot's contact-point centre lands on the planned foothold."""
+        g, robot = self.gait, self.robot
+        idx = robot.foot_point_index[0]
+        center = np.mean([robot.config.contact_points[k].offset for k in idx], axis=0)
+        target = np.array([g.target[0], g.target[1], g.stance_anchor[2] - center[2]])
+        target[:2] -= (_rotz(g.target_yaw) @ center)[:2]
+        return target
+
+    def _update_velocity_correction(self, t: float, cmd) -> None:
+        """Per-step integral of (commanded - measured mean step velocity), heading frame."""
+        cfg, robot = self.config, self.robot
+        if self._td_com is not None and t - self._td_time > 1e-3 and cfg.velocity_integral_gain > 0:
+            v = (robot.com[:2] - self._td_com) / (t - self._td_time)
+            c, s = math.cos(self.gait.heading), math.sin(self.gait.heading)
+            v_h = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+            self._velocity_integral += np.asarray(cmd[:2]) - v_h
+            lim = cfg.velocity_correction_limit
+            self.velocity_correction = np.clip(cfg.velocity_integral_gain * self._velocity_integral, -lim, lim)
+            self._velocity_integral = self.velocity_correction / cfg.velocity_integral_gain
+        self._td_com = robot.com[:2].copy()
+        self._td_time = t
 
     # ------------------------------------------------------------------ the tick
     def step(self, t: float, q, v, contacts, command=(0.0, 0.0, 0.0)):
@@ -193,6 +226,7 @@ class BipedController:
             if (touched and t_in >= cfg.touchdown_min_fraction * g.T) or t_in >= g.T + cfg.touchdown_timeout:
                 g.stance_side = FEET[sw]
                 g.heading = g.target_yaw
+                self._update_velocity_correction(t, cmd)
                 self._begin_step(t)
                 st, sw = sw, st
                 t_in = 0.0
@@ -201,22 +235,16 @@ class BipedController:
             if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
                 # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
                 # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
-                plan = self.planner.plan(xi, g.stance_anchor[:2], g.heading, g.stance_side, t_in, cmd)
+                cmd_plan = (cmd[0] + self.velocity_correction[0], cmd[1] + self.velocity_correction[1], cmd[2])
+                plan = self.planner.plan(xi, g.stance_anchor[:2], g.heading, g.stance_side, t_in, cmd_plan)
                 self.last_plan = plan
                 g.T = float(plan.T)
                 g.target = plan.footholds[0].copy()
                 g.target_yaw = float(plan.yaws[0])
             plan_time = time.perf_counter() - tp
-            # swing-foot target: the foot frame such that the foot centre lands on the foothold
-            center_offset = np.mean([cp.offset for cp in robot.config.contact_points[:2]], axis=0)
-            cy, sy = math.cos(g.target_yaw), math.sin(g.target_yaw)
-            Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-            foot_target = np.array([g.target[0], g.target[1], g.stance_anchor[2] - center_offset[2]])
-            foot_target[:2] -= (Rz @ center_offset)[:2]
-            pos, vel, acc = self.swing.update(
-                t, g.step_start + g.T, foot_target, self.swing_lift_z + cfg.swing_height,
-                g.step_start, cfg.touchdown_velocity,
-            )
+            Rz = _rotz(g.target_yaw)
+            self.swing.replan(t, self._foot_target(), g.step_start + g.T)
+            pos, vel, acc = self.swing.evaluate(t)
             n_p = robot.n_points
             pr, vr, ar = np.zeros((n_p, 3)), np.zeros((n_p, 3)), np.zeros((n_p, 3))
             for k in robot.foot_point_index[sw]:
