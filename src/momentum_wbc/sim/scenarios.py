@@ -1,0 +1,318 @@
+"""Closed-loop scenarios of the paper (section 4) on the MuJoCo plant.
+
+* ``walk``: flat ground at the commanded velocity;
+* ``swing-push`` (sec. 4.1.1): 5 N forward on the right swing foot for 0.2 s at about 3 s;
+* ``terrain`` (sec. 4.1.2): irregular 1 cm boards;
+* ``complex`` (sec. 4.2.2): 5 mm and 10 mm boards plus 10 N on the torso for 0.7 s;
+* ``observer-order`` (sec. 4.1, Fig. 3): see :mod:`momentum_wbc.sim.order`.
+
+Physics at 1 kHz, control at 500 Hz (two physics steps per tick), base state from simulator truth.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import load_robot
+from ..controller import BipedController, ControllerConfig
+from ..exceptions import InputError
+from ..model.base import FEET
+from .plant import MujocoPlant
+from .terrain import TerrainConfig, make_boards
+
+LOGGER = logging.getLogger(__name__)
+
+SCENARIOS = ("walk", "swing-push", "terrain", "complex", "observer-order")
+PUSH_BODIES = ("swing_foot", "torso")
+
+
+@dataclass
+class PushConfig:
+    """An external push.
+
+    Attributes:
+        force: world-frame force [N].
+        body: ``"swing_foot"`` (the right foot, starting at its first swing after ``start``) or ``"torso"``.
+        start: earliest onset [s].
+        duration: push duration [s].
+        phase_delay: for ``swing_foot``: delay after the swing starts [s].
+        release_on_touchdown: a swing-foot push ends when the foot touches down (as the paper's tether).
+    """
+
+    force: tuple[float, float, float] = (5.0, 0.0, 0.0)
+    body: str = "swing_foot"
+    start: float = 3.0
+    duration: float = 0.2
+    phase_delay: float = 0.0
+    release_on_touchdown: bool = True
+
+
+@dataclass
+class ScenarioConfig:
+    """One closed-loop run.
+
+    Attributes:
+        scenario: one of :data:`SCENARIOS`.
+        controller: ``"standard"``, ``"com"`` or ``"proposed"``.
+        robot: robot name (needs an MJCF with touch sensors: ``"bruce"``).
+        duration: simulated time [s].
+        seed: terrain seed.
+        command: ``(vx, vy, yaw_rate)`` [m/s, m/s, rad/s] (paper experiments: 0.2 m/s).
+        walk_start: time the robot starts stepping [s]; the command ramps in over ``command_ramp``.
+        command_ramp: ramp time of the command [s].
+        push: external push, or None.
+        terrain: board terrain, or None.
+        controller_config: controller configuration (None: defaults).
+        physics_dt: physics step [s].
+    """
+
+    scenario: str = "walk"
+    controller: str = "proposed"
+    robot: str = "bruce"
+    duration: float = 10.0
+    seed: int = 0
+    command: tuple[float, float, float] = (0.2, 0.0, 0.0)
+    walk_start: float = 0.5
+    command_ramp: float = 1.0
+    push: PushConfig | None = None
+    terrain: TerrainConfig | None = None
+    controller_config: ControllerConfig | None = None
+    physics_dt: float = 0.001
+
+
+def scenario_defaults(name: str, **overrides) -> ScenarioConfig:
+    """The paper's settings for a scenario, with keyword overrides of :class:`ScenarioConfig` fields."""
+    if name not in SCENARIOS:
+        raise InputError(f"scenario={name!r} but must be one of {SCENARIOS}")
+    cfg = ScenarioConfig(scenario=name)
+    if name == "swing-push":
+        cfg.push = PushConfig(force=(5.0, 0.0, 0.0), body="swing_foot", start=3.0, duration=0.2)
+        cfg.duration = 8.0
+    elif name == "terrain":
+        cfg.terrain = TerrainConfig(heights=(0.01,))
+        cfg.duration = 20.0
+    elif name == "complex":
+        cfg.terrain = TerrainConfig(heights=(0.005, 0.01))
+        cfg.push = PushConfig(force=(-10.0, 0.0, 0.0), body="torso", start=3.2, duration=0.7)
+        cfg.duration = 12.0
+    for key, val in overrides.items():
+        if not hasattr(cfg, key):
+            raise InputError(f"unknown scenario option {key!r}")
+        setattr(cfg, key, val)
+    return cfg
+
+
+@dataclass
+class RunResult:
+    """Logs (one row per control tick) and the summary of a run."""
+
+    config: ScenarioConfig
+    log: dict[str, np.ndarray] = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+
+
+def _tilt(R: np.ndarray) -> float:
+    return math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
+
+
+def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
+    """Run one scenario closed loop and return its logs and summary (SI units).
+
+    Args:
+        config: the run.
+        progress: optional callable ``progress(fraction)`` called about 50 times.
+
+    Returns:
+        The :class:`RunResult`; a fall is a result (``summary["fell"]``), not an exception.
+    """
+    if config.controller not in ("standard", "com", "proposed"):
+        raise InputError(f"controller={config.controller!r} but must be standard, com or proposed")
+    if config.push is not None and config.push.body not in PUSH_BODIES:
+        raise InputError(f"push.body={config.push.body!r} but must be one of {PUSH_BODIES}")
+    if not (config.duration > 0 and math.isfinite(config.duration)):
+        raise InputError(f"duration={config.duration} must be finite and > 0")
+    robot = load_robot(config.robot)
+    boards = make_boards(config.terrain, config.seed) if config.terrain is not None else None
+    plant = MujocoPlant(robot, boards=boards, timestep=config.physics_dt)
+    ccfg = config.controller_config or ControllerConfig()
+    ctl = BipedController(robot, mode=config.controller, config=ccfg)
+    q0 = robot.stand_configuration()
+    plant.reset(q0)
+    n_sub = max(1, int(round(ccfg.dt / config.physics_dt)))
+    n_ticks = int(round(config.duration / ccfg.dt))
+    push = config.push
+    push_active = False
+    push_done = push is None
+    push_t0 = None
+    push_body = -1
+    push_foot = None
+    torso_id = plant.base_body_id
+    center = np.mean([cp.offset for cp in robot.config.contact_points if cp.foot == "right"], axis=0)
+
+    cols = {
+        "t": (), "phase": (), "stance": (), "com": (3,), "com_ref": (3,), "vcom": (3,), "dcm": (2,),
+        "foot_r": (3,), "foot_l": (3,), "swing_ref": (3,), "swing_err": (), "push_force": (3,),
+        "push_on": (), "f_hat": (3,), "tau": (robot.nj,), "qp_ok": (), "T": (), "target": (2,),
+        "tick_s": (), "base_rpy": (3,),
+    }
+    log = {k: np.full((n_ticks, *s), np.nan) for k, s in cols.items()}
+    fell = False
+    fall_time = None
+    start_wall = time.perf_counter()
+    x_start = None
+    k_end = n_ticks
+    for k in range(n_ticks):
+        t = plant.time
+        q, v = plant.state()
+        contacts = plant.contacts()
+        if t >= config.walk_start and not ctl.gait.walking:
+            ctl.start_walking(t)
+        ramp = 0.0 if t < config.walk_start else min(1.0, (t - config.walk_start) / max(config.command_ramp, 1e-9))
+        cmd = tuple(ramp * c for c in config.command)
+
+        # --- push schedule
+        if push is not None and not push_done:
+            if not push_active and t >= push.start:
+                if push.body == "torso":
+                    push_active, push_t0, push_body = True, t, torso_id
+                    plant.set_push(torso_id, np.asarray(push.force))
+                elif ctl.gait.walking and ctl.gait.stance_side == "left" and (
+                    t - ctl.gait.step_start >= push.phase_delay
+                ):
+                    push_active, push_t0, push_foot = True, t, 0
+                    push_body = plant.foot_body_ids[0]
+                    plant.set_push(push_body, np.asarray(push.force), point_local=center)
+            elif push_active:
+                ended = t - push_t0 >= push.duration
+                if push.body == "swing_foot" and push.release_on_touchdown and ctl.gait.stance_side == "right":
+                    ended = True
+                if ended:
+                    plant.clear_push()
+                    push_active, push_done = False, True
+
+        tw = time.perf_counter()
+        tau, _, _, info = ctl.step(t, q, v, contacts, cmd)
+        tick = time.perf_counter() - tw
+        plant.step(tau, n_sub)
+
+        R = robot.R_base
+        log["t"][k] = t
+        log["phase"][k] = info["phase"]
+        log["stance"][k] = 0 if ctl.gait.stance_side == "right" else 1
+        log["com"][k] = robot.com
+        log["com_ref"][k] = info["com_ref"].pos
+        log["vcom"][k] = robot.vcom
+        log["dcm"][k] = robot.com[:2] + robot.vcom[:2] / ctl.omega
+        log["foot_r"][k] = robot.foot_pos[0]
+        log["foot_l"][k] = robot.foot_pos[1]
+        if info["swing_ref"] is not None and ctl.gait.walking:
+            sw = 1 - FEET.index(ctl.gait.stance_side)
+            ref = ctl.swing.evaluate(t)[0]
+            log["swing_ref"][k] = ref
+            if t - ctl.gait.step_start > 1e-9:
+                log["swing_err"][k] = float(np.linalg.norm(robot.foot_pos[sw] - ref))
+        log["push_force"][k] = plant.applied_force
+        log["push_on"][k] = float(push_active)
+        f_hat = info["observer"].get("f_hat_swing") if push is not None and push.body == "swing_foot" else None
+        if push is not None and push.body == "torso":
+            f_hat = info["observer"].get("f_hat_com")
+        if f_hat is not None:
+            log["f_hat"][k] = f_hat
+        log["tau"][k] = tau
+        log["qp_ok"][k] = float(info["wbc"].found)
+        log["T"][k] = ctl.gait.T
+        log["target"][k] = ctl.gait.target
+        log["tick_s"][k] = tick
+        log["base_rpy"][k] = _rpy(R)
+        if x_start is None and t >= config.walk_start:
+            x_start = robot.com.copy()
+        if robot.com[2] - robot.point_pos[:, 2].min() < 0.22 or _tilt(R) > 1.0:
+            fell, fall_time = True, t
+            k_end = k + 1
+            break
+        if progress is not None and k % max(1, n_ticks // 50) == 0:
+            progress(k / n_ticks)
+    wall = time.perf_counter() - start_wall
+    log = {key: val[:k_end] for key, val in log.items()}
+    result = RunResult(config=config, log=log)
+    result.summary = summarize(config, log, fell, fall_time, ctl, wall, x_start)
+    return result
+
+
+def _rpy(R: np.ndarray) -> np.ndarray:
+    roll = math.atan2(R[2, 1], R[2, 2])
+    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def summarize(config, log, fell, fall_time, ctl, wall, x_start) -> dict:
+    """The summary.json record of DESIGN.md."""
+    t = log["t"]
+    com = log["com"]
+    walking = t >= config.walk_start
+    sim_time = float(t[-1] - t[0] + ctl.config.dt) if len(t) else 0.0
+    if x_start is None:
+        x_start = com[0]
+    disp = com[-1] - x_start if len(com) else np.zeros(3)
+    walk_time = max(1e-9, float(t[-1] - config.walk_start)) if len(t) else 1e-9
+    swing_err = log["swing_err"][walking]
+    lat = np.abs(com[walking, 1] - x_start[1]) if walking.any() else np.array([0.0])
+    push_on = log["push_on"] > 0.5
+    rmse = settle = None
+    if push_on.any() and np.isfinite(log["f_hat"][push_on]).all():
+        err = log["f_hat"][push_on] - log["push_force"][push_on]
+        rmse = float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
+        fmag = float(np.linalg.norm(log["push_force"][push_on][0]))
+        within = np.linalg.norm(err, axis=1) <= 0.2 * fmag
+        idx = np.flatnonzero(~within)
+        tp = t[push_on]
+        settle = float(tp[idx[-1]] - tp[0] + ctl.config.dt) if idx.size and idx[-1] < within.size - 1 else (
+            0.0 if not idx.size else None
+        )
+    ticks = log["tick_s"][np.isfinite(log["tick_s"])]
+    return {
+        "scenario": config.scenario,
+        "controller": config.controller,
+        "robot": config.robot,
+        "seed": int(config.seed),
+        "duration_s": float(config.duration),
+        "fell": bool(fell),
+        "fall_time_s": None if fall_time is None else float(fall_time),
+        "distance_m": float(np.linalg.norm(disp[:2])),
+        "mean_speed_mps": float(disp[0] / walk_time),
+        "max_swing_foot_error_m": float(np.nanmax(swing_err)) if np.isfinite(swing_err).any() else None,
+        "max_com_lateral_dev_m": float(np.max(lat)),
+        "force_estimate_rmse_N": rmse,
+        "force_estimate_settle_s": settle,
+        "qp_failures": int(ctl.qp_failures),
+        "ticks": int(len(t)),
+        "tick_time_median_s": float(np.median(ticks)) if ticks.size else None,
+        "tick_time_p99_s": float(np.percentile(ticks, 99)) if ticks.size else None,
+        "realtime_factor": float(sim_time / wall) if wall > 0 else None,
+    }
+
+
+def with_push(config: ScenarioConfig, **kwargs) -> ScenarioConfig:
+    """Copy of ``config`` with push fields replaced (creating a default push if there is none)."""
+    push = config.push or PushConfig()
+    return dataclasses.replace(config, push=dataclasses.replace(push, **kwargs))
+
+
+__all__ = [
+    "PUSH_BODIES",
+    "SCENARIOS",
+    "PushConfig",
+    "RunResult",
+    "ScenarioConfig",
+    "run_scenario",
+    "scenario_defaults",
+    "summarize",
+    "with_push",
+]
