@@ -183,7 +183,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                     push_active, push_t0, push_body = True, t, torso_id
                     plant.set_push(torso_id, np.asarray(push.force))
                 elif ctl.gait.walking and ctl.gait.stance_side == "left" and (
-                    t - ctl.gait.step_start >= push.phase_delay
+                    push.phase_delay <= t - ctl.gait.step_start < push.phase_delay + 1.5 * ccfg.dt
                 ):
                     push_active, push_t0, push_foot = True, t, 0
                     push_body = plant.foot_body_ids[0]
