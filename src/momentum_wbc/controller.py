@@ -16,6 +16,7 @@ literature baseline) and ``"proposed"`` (stance- and swing-leg estimates, both c
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -26,6 +27,7 @@ import numpy as np
 from ._validation import as_vector
 from .exceptions import InputError
 from .model.base import FEET
+from .observer import CoMWrenchObserver, LegMomentumObserver, LegObserverConfig, ObserverConfig
 from .planner import DCMStepPlanner, PlannerConfig
 from .planner.swing import SwingConfig, SwingTrajectory
 from .wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
@@ -56,7 +58,11 @@ class ControllerConfig:
             faster than commanded (docs/controller.md). 0 disables it.
         velocity_correction_limit: bound on that correction [m/s].
         planner: planner configuration.
-        observer_gains: observer gains ``[K_1..K_r]`` for the momentum observers (None: library default).
+        observer: gains and discretization of the momentum observers (both the leg observer of mode
+            ``"proposed"`` and the CoM-wrench observer of mode ``"com"``); default: order 3, 50 rad/s
+            Butterworth (docs/observer.md explains why not the printed gains read literally).
+        leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
+            ``observer`` above).
     """
 
     dt: float = 0.002
@@ -71,7 +77,8 @@ class ControllerConfig:
     standing_kd: float = 50.0
     wbc: WBCConfig = field(default_factory=WBCConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    observer_gains: list | None = None
+    observer: ObserverConfig = field(default_factory=ObserverConfig)
+    leg_observer: LegObserverConfig = field(default_factory=LegObserverConfig)
 
 
 @dataclass
@@ -111,11 +118,13 @@ class BipedController:
         self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits)
         self.swing = SwingTrajectory(cfg.swing)
         self.gait = GaitState(T=cfg.planner.step_duration)
-        self.observer = None
-        if mode != "standard":
-            from .observer_wiring import make_observer
-
-            self.observer = make_observer(robot, mode, cfg.dt, cfg.observer_gains)
+        self.leg_observer = None
+        self.com_observer = None
+        if mode == "proposed":
+            leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
+            self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg)
+        elif mode == "com":
+            self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.observer)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
@@ -272,8 +281,15 @@ class BipedController:
         # --- observer
         tau_st = tau_sw = None
         obs_info = {}
-        if self.observer is not None:
-            tau_st, tau_sw, obs_info = self.observer.update(robot, self._tau_prev, self._forces_prev, stance_mask)
+        if self.leg_observer is not None:
+            est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask)
+            tau_st, tau_sw = est.tau_ext_stance, est.tau_ext_swing
+            obs_info = {"leg": est, "f_hat_ext": est.f_hat.sum(axis=0), "f_hat_swing": est.f_hat_sw.sum(axis=0)}
+        elif self.com_observer is not None:
+            w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
+            tau_st = np.zeros(robot.nv)
+            tau_st[:6] = w_hat
+            obs_info = {"com_wrench": w_hat, "f_hat_ext": w_hat[:3].copy()}
         t_obs = time.perf_counter()
 
         # --- WBC

@@ -158,7 +158,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     cols = {
         "t": (), "phase": (), "stance": (), "com": (3,), "com_ref": (3,), "vcom": (3,), "dcm": (2,),
         "foot_r": (3,), "foot_l": (3,), "swing_ref": (3,), "swing_err": (), "push_force": (3,),
-        "push_on": (), "f_hat": (3,), "tau": (robot.nj,), "qp_ok": (), "T": (), "target": (2,),
+        "push_on": (), "f_hat": (3,), "f_hat_swing": (3,), "tau": (robot.nj,), "qp_ok": (), "T": (), "target": (2,),
         "tick_s": (), "base_rpy": (3,),
     }
     log = {k: np.full((n_ticks, *s), np.nan) for k, s in cols.items()}
@@ -219,11 +219,11 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                 log["swing_err"][k] = float(np.linalg.norm(robot.foot_pos[sw] - ref))
         log["push_force"][k] = plant.applied_force
         log["push_on"][k] = float(push_active)
-        f_hat = info["observer"].get("f_hat_swing") if push is not None and push.body == "swing_foot" else None
-        if push is not None and push.body == "torso":
-            f_hat = info["observer"].get("f_hat_com")
+        f_hat = info["observer"].get("f_hat_ext")
         if f_hat is not None:
             log["f_hat"][k] = f_hat
+        if "f_hat_swing" in info["observer"]:
+            log["f_hat_swing"][k] = info["observer"]["f_hat_swing"]
         log["tau"][k] = tau
         log["qp_ok"][k] = float(info["wbc"].found)
         log["T"][k] = ctl.gait.T

@@ -45,6 +45,14 @@ class WBCConfig:
         decoupled_dynamics: use the paper's simplified eq 5 (M12 = M21 = 0, C1 = C2 = 0) in the dynamics
             constraint and the feed-forward torque; False (default) keeps the exact CoM-coordinate rows, which
             cost the same (see docs/wbc.md).
+        stance_estimate_in_dynamics: also put the stance-side estimate in the dynamics rows (eq 37) and the
+            feed-forward torque (eq 40), as printed. A force on a stance foot is indistinguishable from a
+            ground-force error: with it in eq 37 the QP's forces and the estimate can trade off freely (their
+            sum is what the physics fixes), the observer sees its own compensation, and the estimate has a
+            neutral mode that the force regularisation slowly drives until the friction cones bind (BRUCE
+            falls within 2-4 s of walking). False (default): the stance estimate compensates the CoM task
+            (eq 27) only, which makes the loop a plain disturbance observer; swing-side estimates always enter
+            eqs 33, 37 and 40. See docs/wbc.md.
         solver: qpsolvers backend of the QP.
     """
 
@@ -69,4 +77,5 @@ class WBCConfig:
     angular_task: str = "momentum"
     k_angular_momentum: float = 10.0
     decoupled_dynamics: bool = False
+    stance_estimate_in_dynamics: bool = False
     solver: str = "daqp"

@@ -194,7 +194,7 @@ class WeightedWBC:
         zeros = np.zeros(nv)
         t_st = zeros if tau_ext_stance is None else as_vector(tau_ext_stance, "tau_ext_stance", nv)
         t_sw = zeros if tau_ext_swing is None else as_vector(tau_ext_swing, "tau_ext_swing", nv)
-        t_ext = t_st + t_sw
+        t_ext = t_st + t_sw if cfg.stance_estimate_in_dynamics else t_sw
 
         Jc = robot.point_jac_c  # (n_p, 3, nv)
         drift = robot.point_drift_c
