@@ -1,0 +1,286 @@
+r"""The paper's leg observer (eqs 6-8, 17): joint-space momentum observer mapped to contact-point forces.
+
+From a :class:`~momentum_wbc.model.base.RobotModel` updated at the measured state, the applied joint torque
+and the WBC's ground forces, each tick forms, in CoM coordinates (eq 4),
+
+* ``formulation="paper"`` (eqs 5-8): the leg momentum :math:`k = M_q \dot q` (the joint block of
+  :math:`M_c`) and the known force :math:`C_q^T \dot q + \tau + J_{st,j}^T f_{gr} - D \dot q`. This drops the
+  couplings :math:`M_{21}, M_{12}` and :math:`C_1, C_2` of eq 4 (eq 5's light-leg approximation), which the
+  observer then sees as part of the disturbance;
+* ``formulation="exact"``: the joint rows of the full generalized momentum :math:`p = M_c \nu`, whose rate is
+  exactly :math:`\dot p = C_c^T \nu - G_c + S^T \tau + J^T f`; in CoM coordinates :math:`G_c` is zero on the
+  joint rows, so the known force is :math:`(C_c^T \nu)_j + \tau + J_{st,j}^T f_{gr} - D \dot q`.
+
+(:math:`D` is the plant's viscous joint damping when the model knows it.) The :class:`MomentumObserver`
+estimate :math:`\hat F \approx J_{ext,j}^T f_{ext}` is then mapped to forces at the points where disturbances
+are assumed to act (eq 17) with a damped pseudo-inverse,
+
+.. math::
+
+    \hat f = (J_{ext,j} J_{ext,j}^T + \lambda^2 I)^{-1} J_{ext,j} \hat F,
+
+and split into stance and swing parts by the feet's contact state.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .._validation import as_vector, check_positive
+from ..exceptions import InputError
+from ..model.base import FEET
+from .momentum_observer import MomentumObserver, ObserverConfig
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ExternalPoint:
+    """A point of a foot where an external force is assumed to act (a row block of ``J_ext``).
+
+    Attributes:
+        foot: ``"right"`` or ``"left"``.
+        offset: position in the foot frame [m]; None is the centroid of the foot's contact points.
+        name: label (default ``"<foot>_foot"`` or ``"<foot>_point<k>"``).
+    """
+
+    foot: str
+    offset: tuple[float, float, float] | None = None
+    name: str | None = None
+
+
+#: One point per foot at its contact-point centroid: the swing-foot point and the stance-foot point.
+DEFAULT_POINTS = (ExternalPoint("right"), ExternalPoint("left"))
+
+
+@dataclass
+class LegObserverConfig:
+    """Configuration of a :class:`LegMomentumObserver`.
+
+    Attributes:
+        observer: gains and discretization of the joint-space observer.
+        points: the points where disturbances are assumed to act (default: one per foot, the swing-foot and
+            the stance-foot point). Each adds 3 unknowns; keep ``3 * len(points) <= nj`` for a unique fit.
+        formulation: ``"paper"`` (eqs 5-8, leg momentum ``M_q qdot``) or ``"exact"`` (joint rows of
+            ``M_c nu``, no eq-5 approximation).
+        damping: damping ``lambda`` of the pseudo-inverse of eq 17 [m] (Jacobian entries are in m/rad); it
+            biases a direction of singular value ``sigma`` by ``lambda^2 / sigma^2``.
+        use_joint_damping: include the model's viscous joint damping ``-D qdot`` in the known force.
+    """
+
+    observer: ObserverConfig = field(default_factory=ObserverConfig)
+    points: tuple[ExternalPoint, ...] = DEFAULT_POINTS
+    formulation: Literal["paper", "exact"] = "paper"
+    damping: float = 1e-3
+    use_joint_damping: bool = True
+
+
+@dataclass
+class LegEstimate:
+    """One tick's output of :class:`LegMomentumObserver` (world frame, CoM coordinates).
+
+    Attributes:
+        F_hat: estimated generalized joint disturbance, ``F_hat ~ J_ext,j^T f_ext`` (nj) [N m].
+        f_hat: estimated force at each external point (n_ext x 3) [N], eq 17.
+        in_contact: whether each point's foot is in contact (n_ext).
+        f_hat_st: ``f_hat`` on stance feet, zero elsewhere (n_ext x 3).
+        f_hat_sw: ``f_hat`` on swing feet, zero elsewhere (n_ext x 3).
+        tau_ext_stance: ``J_ext,st^T f_hat_st`` in CoM coordinates (nv), what the WBC compensates on stance.
+        tau_ext_swing: ``J_ext,sw^T f_hat_sw`` in CoM coordinates (nv).
+        points: world positions of the external points (n_ext x 3) [m].
+        residual: part of ``F_hat`` the point forces do not explain, ``F_hat - J_ext,j^T f_hat`` (nj).
+    """
+
+    F_hat: np.ndarray
+    f_hat: np.ndarray
+    in_contact: np.ndarray
+    f_hat_st: np.ndarray
+    f_hat_sw: np.ndarray
+    tau_ext_stance: np.ndarray
+    tau_ext_swing: np.ndarray
+    points: np.ndarray
+    residual: np.ndarray
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+class LegMomentumObserver:
+    """Disturbances on the stance and swing legs from the joint-space momentum (paper section 2.2).
+
+    Call :meth:`update` once per tick after ``robot.update(q, v)`` of the same tick.
+
+    Args:
+        robot: a :class:`~momentum_wbc.model.base.RobotModel` (e.g. ``momentum_wbc.load_robot("bruce")``).
+        dt: observer period [s].
+        config: :class:`LegObserverConfig` (default: order 3, 50 rad/s Butterworth, one point per foot).
+
+    Raises:
+        InputError: bad dt, gains, formulation, point feet or offsets.
+    """
+
+    def __init__(self, robot, dt: float, config: LegObserverConfig | None = None):
+        self.config = config or LegObserverConfig()
+        cfg = self.config
+        if cfg.formulation not in ("paper", "exact"):
+            raise InputError(f"config.formulation={cfg.formulation!r} but must be 'paper' or 'exact'")
+        self.robot = robot
+        self.nj = int(robot.nj)
+        self.nv = int(robot.nv)
+        self.dt = check_positive(dt, "dt")
+        self._lambda2 = float(cfg.damping) ** 2
+        if not np.isfinite(self._lambda2) or cfg.damping < 0:
+            raise InputError(f"config.damping={cfg.damping} but must be finite and >= 0")
+        self.observer = MomentumObserver.from_config(cfg.observer, self.dt, self.nj)
+        if not cfg.points:
+            raise InputError("config.points is empty: give at least one ExternalPoint")
+        contact_points = list(robot.config.contact_points)
+        self._point_foot = np.array([FEET.index(cp.foot) for cp in contact_points], dtype=int)
+        n_p = len(contact_points)
+        self.point_names: list[str] = []
+        self._ext_foot = np.zeros(len(cfg.points), dtype=int)
+        weights = np.zeros((len(cfg.points), n_p))
+        self._frame_points: list[tuple[int, int, np.ndarray]] = []  # (ext index, foot, offset) via foot_jac
+        for i, pt in enumerate(cfg.points):
+            if pt.foot not in FEET:
+                raise InputError(f"config.points[{i}].foot={pt.foot!r} but must be one of {FEET}")
+            f = FEET.index(pt.foot)
+            self._ext_foot[i] = f
+            idx = np.flatnonzero(self._point_foot == f)
+            default_name = f"{pt.foot}_foot" if pt.offset is None else f"{pt.foot}_point{i}"
+            self.point_names.append(pt.name or default_name)
+            if pt.offset is None:
+                if idx.size == 0:
+                    raise InputError(f"config.points[{i}]: foot {pt.foot!r} has no contact points to average")
+                weights[i, idx] = 1.0 / idx.size
+                continue
+            offset = as_vector(pt.offset, f"config.points[{i}].offset", 3)
+            if hasattr(robot, "foot_jac"):
+                self._frame_points.append((i, f, offset))
+                continue
+            # Affine combination of the foot's contact points (exact for a rigid foot).
+            offs = np.array([contact_points[j].offset for j in idx], dtype=float)
+            a = np.vstack([offs.T, np.ones(idx.size)])
+            w, *_ = np.linalg.lstsq(a, np.append(offset, 1.0), rcond=None)
+            if idx.size == 0 or np.linalg.norm(a @ w - np.append(offset, 1.0)) > 1e-9:
+                raise InputError(
+                    f"config.points[{i}].offset={offset.tolist()} is not in the affine hull of foot "
+                    f"{pt.foot!r}'s contact points and the robot model has no foot_jac"
+                )
+            weights[i, idx] = w
+        self._weights = weights
+        self._affine_rows = np.array([i for i in range(len(cfg.points))
+                                      if i not in {fp[0] for fp in self._frame_points}], dtype=int)
+        self._damping_vec = np.zeros(self.nj)
+        if cfg.use_joint_damping:
+            d = getattr(robot, "damping", None)
+            if d is None:
+                d = np.asarray(robot.config.damping, dtype=float)
+                if d.ndim != 0:
+                    d = np.zeros(self.nj)
+                    LOGGER.warning("per-joint config.damping ignored: the model gives no joint order for it")
+            self._damping_vec[:] = np.broadcast_to(np.asarray(d, dtype=float), (self.nj,))
+        LOGGER.debug("LegMomentumObserver: %s formulation, points %s", cfg.formulation, self.point_names)
+
+    @property
+    def n_ext(self) -> int:
+        """Number of external points."""
+        return self._ext_foot.shape[0]
+
+    def reset(self) -> None:
+        """Restart: the next :meth:`update` takes its momentum as the start (no start-up transient)."""
+        self.observer.reset()
+
+    def momentum_and_known_force(self, tau, f_gr) -> tuple[np.ndarray, np.ndarray]:
+        """The observer inputs at the robot's current state: ``(k, known_force)``, both (nj).
+
+        Args:
+            tau: applied joint torques (nj) [N m], model joint order.
+            f_gr: ground forces at the robot's contact points, world frame (n_points x 3 or 3 n_points) [N].
+        """
+        robot = self.robot
+        nj = self.nj
+        tau = as_vector(tau, "tau", nj)
+        n_p = self._point_foot.shape[0]
+        f = np.asarray(f_gr, dtype=float)
+        if f.shape not in ((n_p, 3), (3 * n_p,)):
+            raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
+        if not np.all(np.isfinite(f)):
+            raise InputError("f_gr contains NaN or inf")
+        f = f.reshape(n_p, 3)
+        nu = robot.nu
+        qd = nu[6:]
+        jac_j = robot.point_jac_c[:, :, 6:]  # (n_p, 3, nj)
+        ground = np.einsum("pij,pi->j", jac_j, f)
+        if self.config.formulation == "paper":
+            m_q = robot.M_c[6:, 6:]
+            k = m_q @ qd
+            known = robot.C_c[6:, 6:].T @ qd
+        else:
+            k = robot.M_c[6:] @ nu
+            known = robot.C_c[:, 6:].T @ nu
+        known = known + tau + ground - self._damping_vec * qd
+        return k, known
+
+    def external_jacobian(self) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobians (CoM coordinates, n_ext x 3 x nv) and world positions (n_ext x 3) of the points."""
+        robot = self.robot
+        jac = np.einsum("ep,pij->eij", self._weights, robot.point_jac_c)
+        pos = self._weights @ robot.point_pos
+        for i, f, offset in self._frame_points:
+            r_off = robot.foot_rot[f] @ offset
+            jf = robot.foot_jac[f]
+            jac[i] = (jf[:3] - _skew(r_off) @ jf[3:]) @ robot.T_inv
+            pos[i] = robot.foot_pos[f] + r_off
+        return jac, pos
+
+    def _feet_in_contact(self, contact) -> np.ndarray:
+        c = np.asarray(contact, dtype=bool).reshape(-1)
+        n_p = self._point_foot.shape[0]
+        if c.shape == (2,):
+            return c
+        if c.shape == (n_p,):
+            return np.array([bool(np.any(c[self._point_foot == k])) for k in range(2)])
+        raise InputError(f"contact has shape {c.shape} but should be (2,) per foot or ({n_p},) per point")
+
+    def update(self, tau, f_gr, contact) -> LegEstimate:
+        """One observer tick at the robot's current state.
+
+        Args:
+            tau: joint torques applied since the previous tick (nj) [N m], model joint order.
+            f_gr: the WBC's ground forces at the robot's contact points, world frame (n_points x 3) [N]; zero
+                rows for points not in contact.
+            contact: contact state, per foot ``(right, left)`` or per contact point.
+
+        Returns:
+            The :class:`LegEstimate`.
+
+        Raises:
+            InputError: wrongly shaped or non-finite inputs.
+        """
+        feet = self._feet_in_contact(contact)
+        k, known = self.momentum_and_known_force(tau, f_gr)
+        F_hat = self.observer.update(k, known)
+        jac, pos = self.external_jacobian()
+        jj = jac[:, :, 6:].reshape(-1, self.nj)  # J_ext,j (3 n_ext x nj)
+        a = jj @ jj.T
+        a[np.diag_indices_from(a)] += self._lambda2
+        f_hat = np.linalg.solve(a, jj @ F_hat).reshape(-1, 3)
+        in_contact = feet[self._ext_foot]
+        f_st = np.where(in_contact[:, None], f_hat, 0.0)
+        f_sw = f_hat - f_st
+        tau_st = np.einsum("eij,ei->j", jac, f_st)
+        tau_sw = np.einsum("eij,ei->j", jac, f_sw)
+        residual = F_hat - jj.T @ f_hat.reshape(-1)
+        return LegEstimate(F_hat, f_hat, in_contact, f_st, f_sw, tau_st, tau_sw, pos, residual)
+
+    def __repr__(self) -> str:
+        """Constructor-like representation."""
+        return (f"LegMomentumObserver(robot={self.robot.config.name!r}, dt={self.dt}, "
+                f"formulation={self.config.formulation!r}, points={self.point_names}, "
+                f"observer={self.observer!r})")
