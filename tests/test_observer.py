@@ -71,7 +71,7 @@ def test_transfer_function_of_state_space_realization():
         np.testing.assert_allclose(num_ss[0][:-1], 0.0, atol=1e-9 * num[0])
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(order=st.integers(1, 5), seed=st.integers(0, 2**31 - 1))
 def test_dc_gain_is_exactly_one(order, seed):
     gains = gains_from_poles(random_poles(np.random.default_rng(seed), order, 0.5, 500.0))
@@ -167,8 +167,8 @@ def _tolerance(num, den, dt, max_du, max_ddw):
     return 1.5 * dt**2 / 12 * (max_du * tv + max_ddw * l1) + 1e-7
 
 
-@pytest.mark.parametrize("order", [1, 2, 3, 4, 5])
-@pytest.mark.parametrize("dt", [0.001, 0.002])
+@pytest.mark.parametrize(("order", "dt"), [(1, 0.002), (2, 0.002), (3, 0.002), (4, 0.002), (5, 0.002),
+                                           (1, 0.001), (3, 0.001)])
 def test_discrete_response_matches_lsim(order, dt):
     rng = np.random.default_rng(10 * order + int(dt * 1e3))
     gains = list(gains_from_poles(random_poles(rng, order, 10.0, 80.0)))

@@ -83,7 +83,8 @@ class CoMWrenchObserver:
             contact_pos: contact point positions (n x 3) [m].
             contact_forces: the WBC's forces at those points (n x 3) [N], world frame.
         """
-        return self.observer.update(hg, self.known_wrench(com, contact_pos, contact_forces))
+        known = self.known_wrench(com, contact_pos, contact_forces)
+        return self.observer.update(as_vector(hg, "hg", 6), known)
 
     def update_from_model(self, robot, f_gr) -> np.ndarray:
         """:meth:`update` with the robot's ``hg``, ``com`` and ``point_pos`` (after ``robot.update``)."""

@@ -25,10 +25,12 @@ and split into stance and swing parts by the feet's contact state.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from scipy.linalg import lapack
 
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
@@ -133,9 +135,10 @@ class LegMomentumObserver:
         self.nj = int(robot.nj)
         self.nv = int(robot.nv)
         self.dt = check_positive(dt, "dt")
-        self._lambda2 = float(cfg.damping) ** 2
-        if not np.isfinite(self._lambda2) or cfg.damping < 0:
+        lambda2 = float(cfg.damping) ** 2
+        if not np.isfinite(lambda2) or cfg.damping < 0:
             raise InputError(f"config.damping={cfg.damping} but must be finite and >= 0")
+        self._lambda2_eye = lambda2 * np.eye(3 * len(cfg.points))
         self.observer = MomentumObserver.from_config(cfg.observer, self.dt, self.nj)
         if not cfg.points:
             raise InputError("config.points is empty: give at least one ExternalPoint")
@@ -174,8 +177,7 @@ class LegMomentumObserver:
                 )
             weights[i, idx] = w
         self._weights = weights
-        self._affine_rows = np.array([i for i in range(len(cfg.points))
-                                      if i not in {fp[0] for fp in self._frame_points}], dtype=int)
+        self._foot_points = [self._point_foot == k for k in range(2)]
         self._damping_vec = np.zeros(self.nj)
         if cfg.use_joint_damping:
             d = getattr(robot, "damping", None)
@@ -205,18 +207,18 @@ class LegMomentumObserver:
         """
         robot = self.robot
         nj = self.nj
-        tau = as_vector(tau, "tau", nj)
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (nj,) or not math.isfinite(tau.sum()):
+            as_vector(tau, "tau", nj)  # raises with the message
         n_p = self._point_foot.shape[0]
         f = np.asarray(f_gr, dtype=float)
         if f.shape not in ((n_p, 3), (3 * n_p,)):
             raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
-        if not np.all(np.isfinite(f)):
+        if not math.isfinite(f.sum()):
             raise InputError("f_gr contains NaN or inf")
-        f = f.reshape(n_p, 3)
         nu = robot.nu
         qd = nu[6:]
-        jac_j = robot.point_jac_c[:, :, 6:]  # (n_p, 3, nj)
-        ground = np.einsum("pij,pi->j", jac_j, f)
+        ground = f.reshape(-1) @ robot.point_jac_c.reshape(3 * n_p, -1)[:, 6:]  # J_st,j^T f_gr
         if self.config.formulation == "paper":
             m_q = robot.M_c[6:, 6:]
             k = m_q @ qd
@@ -230,7 +232,8 @@ class LegMomentumObserver:
     def external_jacobian(self) -> tuple[np.ndarray, np.ndarray]:
         """Jacobians (CoM coordinates, n_ext x 3 x nv) and world positions (n_ext x 3) of the points."""
         robot = self.robot
-        jac = np.einsum("ep,pij->eij", self._weights, robot.point_jac_c)
+        n_p, _, nv = robot.point_jac_c.shape
+        jac = (self._weights @ robot.point_jac_c.reshape(n_p, 3 * nv)).reshape(-1, 3, nv)
         pos = self._weights @ robot.point_pos
         for i, f, offset in self._frame_points:
             r_off = robot.foot_rot[f] @ offset
@@ -245,7 +248,7 @@ class LegMomentumObserver:
         if c.shape == (2,):
             return c
         if c.shape == (n_p,):
-            return np.array([bool(np.any(c[self._point_foot == k])) for k in range(2)])
+            return np.array([c[m].any() for m in self._foot_points])
         raise InputError(f"contact has shape {c.shape} but should be (2,) per foot or ({n_p},) per point")
 
     def update(self, tau, f_gr, contact) -> LegEstimate:
@@ -267,16 +270,19 @@ class LegMomentumObserver:
         k, known = self.momentum_and_known_force(tau, f_gr)
         F_hat = self.observer.update(k, known)
         jac, pos = self.external_jacobian()
-        jj = jac[:, :, 6:].reshape(-1, self.nj)  # J_ext,j (3 n_ext x nj)
-        a = jj @ jj.T
-        a[np.diag_indices_from(a)] += self._lambda2
-        f_hat = np.linalg.solve(a, jj @ F_hat).reshape(-1, 3)
+        jac_flat = jac.reshape(-1, self.nv)
+        jj = jac_flat[:, 6:]  # J_ext,j (3 n_ext x nj)
+        a = jj @ jj.T + self._lambda2_eye
+        _, f_vec, info = lapack.dposv(a, jj @ F_hat)  # eq 17, damped: (J J^T + lambda^2 I) f = J F_hat
+        if info != 0:
+            f_vec = np.linalg.lstsq(a, jj @ F_hat, rcond=None)[0]
+        f_hat = f_vec.reshape(-1, 3)
         in_contact = feet[self._ext_foot]
-        f_st = np.where(in_contact[:, None], f_hat, 0.0)
+        f_st = f_hat * in_contact[:, None]
         f_sw = f_hat - f_st
-        tau_st = np.einsum("eij,ei->j", jac, f_st)
-        tau_sw = np.einsum("eij,ei->j", jac, f_sw)
-        residual = F_hat - jj.T @ f_hat.reshape(-1)
+        tau_st = f_st.reshape(-1) @ jac_flat
+        tau_sw = f_sw.reshape(-1) @ jac_flat
+        residual = F_hat - f_vec @ jj
         return LegEstimate(F_hat, f_hat, in_contact, f_st, f_sw, tau_st, tau_sw, pos, residual)
 
     def __repr__(self) -> str:
