@@ -282,7 +282,10 @@ class BipedController:
         tau_st = tau_sw = None
         obs_info = {}
         if self.leg_observer is not None:
-            est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask)
+            # A foot counts as in contact for the observer when the gait says stance or its switches touch: at
+            # lift-off the ground force decays over a few ms while the WBC's force on that foot is already 0,
+            # and that difference must not be read as a swing-leg disturbance.
+            est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
             tau_st, tau_sw = est.tau_ext_stance, est.tau_ext_swing
             obs_info = {"leg": est, "f_hat_ext": est.f_hat.sum(axis=0), "f_hat_swing": est.f_hat_sw.sum(axis=0)}
         elif self.com_observer is not None:

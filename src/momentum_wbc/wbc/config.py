@@ -53,6 +53,13 @@ class WBCConfig:
             falls within 2-4 s of walking). False (default): the stance estimate compensates the CoM task
             (eq 27) only, which makes the loop a plain disturbance observer; swing-side estimates always enter
             eqs 33, 37 and 40. See docs/wbc.md.
+        swing_compensation: how the swing-side estimate is compensated. ``"projected"`` (default): eq 33,
+            ``p_des = p_cmd - J_sw M_c^-1 P J_sw^T f_sw``, with the swing estimate left out of eqs 37 and 40,
+            so that the QP's accelerations are those of the torques alone and the disturbance adds its
+            projected-dynamics effect (eq 32) on top. ``"inverse_dynamics"``: the swing estimate in eqs 37 and
+            40 (the QP's accelerations are then the predicted true motion) and ``p_des = p_cmd``. ``"both"``:
+            the equations as printed, which counts the disturbance twice (the swing foot is pushed against
+            the estimated force by as much as the force pushes it; measured in docs/wbc.md).
         solver: qpsolvers backend of the QP.
     """
 
@@ -78,4 +85,5 @@ class WBCConfig:
     k_angular_momentum: float = 10.0
     decoupled_dynamics: bool = False
     stance_estimate_in_dynamics: bool = False
+    swing_compensation: str = "projected"
     solver: str = "daqp"

@@ -194,7 +194,13 @@ class WeightedWBC:
         zeros = np.zeros(nv)
         t_st = zeros if tau_ext_stance is None else as_vector(tau_ext_stance, "tau_ext_stance", nv)
         t_sw = zeros if tau_ext_swing is None else as_vector(tau_ext_swing, "tau_ext_swing", nv)
-        t_ext = t_st + t_sw if cfg.stance_estimate_in_dynamics else t_sw
+        if cfg.swing_compensation not in ("projected", "inverse_dynamics", "both"):
+            raise InputError(f"config.swing_compensation={cfg.swing_compensation!r} is not one of "
+                             "'projected', 'inverse_dynamics', 'both'")
+        t_ext = t_st.copy() if cfg.stance_estimate_in_dynamics else np.zeros(nv)
+        if cfg.swing_compensation != "projected":
+            t_ext += t_sw
+        compensate_swing = compensate_swing and cfg.swing_compensation != "inverse_dynamics"
 
         Jc = robot.point_jac_c  # (n_p, 3, nv)
         drift = robot.point_drift_c

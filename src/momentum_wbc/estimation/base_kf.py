@@ -1,0 +1,305 @@
+r"""Linear Kalman filter of the base position and velocity from the accelerometer and stance-leg kinematics.
+
+The design of BRUCE's official estimator (15 states; Bloesch et al., "State estimation for legged robots:
+consistent fusion of leg kinematics and IMU", RSS 2012, with the orientation taken from a separate attitude
+filter so that the filter is linear). State, world frame unless noted:
+
+.. math::
+
+    x = [\, p \;\; v \;\; b_a \;\; c_1 \;\; c_2 \,] \in \mathbb{R}^{15},
+
+base position ``p`` [m], base velocity ``v`` [m/s], accelerometer bias ``b_a`` (base frame) [m/s^2] and one
+contact point ``c_i`` per foot [m].
+
+**Prediction** with the accelerometer (``a_m`` the specific force in the base frame, ``R`` the attitude
+filter's orientation, ``g = (0, 0, -9.81)``), constant acceleration over ``dt``:
+
+.. math::
+
+    \hat a = R (a_m - b_a) + g, \qquad
+    p^+ = p + v\,dt + \tfrac12 \hat a\, dt^2, \qquad v^+ = v + \hat a\, dt, \qquad
+    b_a^+ = b_a, \qquad c_i^+ = c_i,
+
+so ``F = I`` except ``F_{pv} = I dt``, ``F_{pb} = -R dt^2/2`` and ``F_{vb} = -R dt``. The process noise
+``Q`` is white acceleration noise integrated twice (``q_a [dt^3/3, dt^2/2; dt^2/2, dt]``), a random walk of
+the bias and of each stance contact (foot slip).
+
+**Correction** by each stance foot ``i`` (the leg-kinematics vector ``r_i`` from the base origin to the
+foot's contact point, base frame, and its velocity relative to the base
+``\dot r_i = \omega \times r_i + J_i \dot q``):
+
+.. math::
+
+    z_{p,i} = R\, r_i = c_i - p + n_p, \qquad z_{v,i} = -R\, \dot r_i = v + n_v,
+
+the second because a stance contact does not move (``\dot c_i = v + R \dot r_i = 0``). With ``H`` the
+matching rows, the update is the standard ``K = P H^T (H P H^T + R_n)^{-1}``,
+``x \leftarrow x + K (z - H x)``, ``P \leftarrow (I - K H) P``.
+
+**New contact** (a foot that was not in contact is): its contact state is re-initialized from the
+measurement, ``c_i = p + z_{p,i}``, with the covariance of that sum, ``P_{c_i c_i} = P_{pp} + R_{n,p}``,
+``P_{c_i x} = P_{p x}``; that tick's position row of the foot is not used again (it was spent on the reset).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_vector, check_positive
+from ..exceptions import InputError
+
+#: State slices.
+P_IDX = slice(0, 3)
+V_IDX = slice(3, 6)
+B_IDX = slice(6, 9)
+N_STATES = 15
+N_FEET = 2
+
+
+def contact_slice(foot: int) -> slice:
+    """Slice of foot ``foot``'s contact point in the state (0: right, 1: left)."""
+    return slice(9 + 3 * foot, 12 + 3 * foot)
+
+
+@dataclass
+class BaseKalmanFilterConfig:
+    """Noise model of :class:`BaseKalmanFilter` (standard deviations).
+
+    Attributes:
+        accel_noise: white acceleration noise density of the prediction ``sqrt(q_a)`` [m/s^2 sqrt(s)]:
+            accelerometer noise plus what the constant-acceleration model misses (impacts).
+        bias_noise: random-walk density of the accelerometer bias [m/s^2/sqrt(s)].
+        contact_noise: random-walk density of a stance contact (slip) [m/sqrt(s)].
+        kinematics_position_noise: std of ``z_p`` per axis [m] (encoders, model, orientation error x leg).
+        kinematics_velocity_noise: std of ``z_v`` per axis [m/s] (encoder rates via the leg Jacobian, gyro).
+        initial_position_std, initial_velocity_std, initial_bias_std: initial state stds [m], [m/s], [m/s^2].
+        gravity: ``g`` [m/s^2].
+    """
+
+    accel_noise: float = 0.5
+    bias_noise: float = 1e-3
+    contact_noise: float = 2e-3
+    kinematics_position_noise: float = 3e-3
+    kinematics_velocity_noise: float = 0.08
+    initial_position_std: float = 1e-3
+    initial_velocity_std: float = 0.05
+    initial_bias_std: float = 0.2
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        for name in (
+            "accel_noise", "bias_noise", "contact_noise", "kinematics_position_noise",
+            "kinematics_velocity_noise", "initial_position_std", "initial_velocity_std", "initial_bias_std",
+            "gravity",
+        ):
+            check_positive(getattr(self, name), name)
+
+
+class BaseKalmanFilter:
+    """The 15-state filter of the module docstring (pure numpy).
+
+    Args:
+        config: :class:`BaseKalmanFilterConfig` (defaults if None).
+
+    Attributes:
+        x: state ``[p, v, b_a, c_1, c_2]`` (15).
+        P: covariance (15 x 15).
+        in_contact: per foot, whether the last correction used it (2).
+    """
+
+    def __init__(self, config: BaseKalmanFilterConfig | None = None):
+        self.config = config or BaseKalmanFilterConfig()
+        self.x = np.zeros(N_STATES)
+        self.P = np.eye(N_STATES)
+        self.in_contact = np.zeros(N_FEET, dtype=bool)
+        self._F = np.eye(N_STATES)
+        self._Q = np.zeros((N_STATES, N_STATES))
+        self._dt_q = None
+        self._g = np.array([0.0, 0.0, -self.config.gravity])
+        self._var_p_eye = self.config.kinematics_position_noise**2 * np.eye(3)
+        self._models: dict = {}
+        self._z = np.zeros(4 * 3 * N_FEET)
+        self._eye3 = np.eye(3)
+        #: innovation ``z - H x`` of the last correction (position rows first per foot, then velocity).
+        self.last_innovation = np.zeros(0)
+        self.reset()
+
+    # ------------------------------------------------------------------ state access
+    @property
+    def position(self) -> np.ndarray:
+        """Base position, world [m]."""
+        return self.x[P_IDX]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Base velocity, world [m/s]."""
+        return self.x[V_IDX]
+
+    @property
+    def accel_bias(self) -> np.ndarray:
+        """Accelerometer bias, base frame [m/s^2]."""
+        return self.x[B_IDX]
+
+    @property
+    def contact_points(self) -> np.ndarray:
+        """Contact point estimate per foot, world (2 x 3) [m]; meaningful while the foot is in contact."""
+        return self.x[9:15].reshape(N_FEET, 3)
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, position=None, velocity=None, accel_bias=None, contact_points=None) -> None:
+        """Set the state and the initial covariance; no foot in contact (the next contact re-initializes it).
+
+        Args:
+            position: base position [m] (default 0).
+            velocity: base velocity, world [m/s] (default 0).
+            accel_bias: accelerometer bias, base frame [m/s^2] (default 0).
+            contact_points: 2 x 3 contact points [m] (default: the base position).
+        """
+        cfg = self.config
+        x = self.x
+        x[P_IDX] = 0.0 if position is None else as_vector(position, "position", 3)
+        x[V_IDX] = 0.0 if velocity is None else as_vector(velocity, "velocity", 3)
+        x[B_IDX] = 0.0 if accel_bias is None else as_vector(accel_bias, "accel_bias", 3)
+        if contact_points is None:
+            x[9:15] = np.tile(x[P_IDX], N_FEET)
+        else:
+            cp = np.asarray(contact_points, dtype=float)
+            if cp.shape != (N_FEET, 3) or not np.isfinite(cp).all():
+                raise InputError(f"contact_points has shape {cp.shape} but should be finite (2, 3)")
+            x[9:15] = cp.reshape(-1)
+        diag = np.concatenate([
+            np.full(3, cfg.initial_position_std**2),
+            np.full(3, cfg.initial_velocity_std**2),
+            np.full(3, cfg.initial_bias_std**2),
+            np.full(6, 1.0),
+        ])
+        self.P = np.diag(diag)
+        self.in_contact[:] = False
+
+    # ------------------------------------------------------------------ prediction
+    def _process_noise(self, dt: float) -> np.ndarray:
+        if self._dt_q != dt:
+            cfg = self.config
+            Q = np.zeros((N_STATES, N_STATES))
+            qa = cfg.accel_noise**2
+            eye = np.eye(3)
+            Q[P_IDX, P_IDX] = qa * dt**3 / 3 * eye
+            Q[P_IDX, V_IDX] = Q[V_IDX, P_IDX] = qa * dt**2 / 2 * eye
+            Q[V_IDX, V_IDX] = qa * dt * eye
+            Q[B_IDX, B_IDX] = cfg.bias_noise**2 * dt * eye
+            self._Q = Q
+            self._qc = cfg.contact_noise**2 * dt
+            self._dt_q = dt
+        return self._Q
+
+    def predict(self, R: np.ndarray, accel, dt: float) -> None:
+        """Propagate with the accelerometer (module docstring, prediction).
+
+        Args:
+            R: base orientation, base to world (3 x 3).
+            accel: specific force, base frame [m/s^2] (3).
+            dt: step [s].
+        """
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise InputError(f"dt={dt} but must be finite and > 0")
+        x = self.x
+        a = R @ (accel - x[B_IDX]) + self._g
+        x[P_IDX] += x[V_IDX] * dt + 0.5 * dt * dt * a
+        x[V_IDX] += a * dt
+        F = self._F
+        F[P_IDX, V_IDX] = dt * self._eye3
+        F[P_IDX, B_IDX] = -0.5 * dt * dt * R
+        F[V_IDX, B_IDX] = -dt * R
+        P = F @ self.P @ F.T
+        P += self._process_noise(dt)
+        for foot in range(N_FEET):
+            if self.in_contact[foot]:
+                k = 9 + 3 * foot
+                P[k, k] += self._qc
+                P[k + 1, k + 1] += self._qc
+                P[k + 2, k + 2] += self._qc
+        self.P = P
+
+    # ------------------------------------------------------------------ correction
+    def shift_contact(self, foot: int, delta) -> None:
+        """Move foot ``foot``'s contact point by a known offset (the foot's touching point set changed).
+
+        Args:
+            foot: 0 (right) or 1 (left).
+            delta: world offset from the old to the new contact point [m] (3).
+        """
+        self.x[contact_slice(foot)] += delta
+
+    def _measurement_model(self, key: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int]]]:
+        """``H``, the noise variances and the ``(row, foot, kind)`` layout for one contact pattern (cached)."""
+        cached = self._models.get(key)
+        if cached is not None:
+            return cached
+        cfg = self.config
+        contact, fresh = key[:N_FEET], key[N_FEET:]
+        rows: list[np.ndarray] = []
+        var: list[float] = []
+        layout: list[tuple[int, int]] = []  # (foot, 0 position | 1 velocity)
+        for foot in range(N_FEET):
+            if not contact[foot]:
+                continue
+            if not fresh[foot]:
+                H = np.zeros((3, N_STATES))
+                H[:, P_IDX] = -np.eye(3)
+                H[:, contact_slice(foot)] = np.eye(3)
+                rows.append(H)
+                var += [cfg.kinematics_position_noise**2] * 3
+                layout.append((foot, 0))
+            H = np.zeros((3, N_STATES))
+            H[:, V_IDX] = np.eye(3)
+            rows.append(H)
+            var += [cfg.kinematics_velocity_noise**2] * 3
+            layout.append((foot, 1))
+        model = (np.vstack(rows) if rows else np.zeros((0, N_STATES)), np.diag(var), layout)
+        self._models[key] = model
+        return model
+
+    def correct(self, contact, rel_pos, vel_meas) -> None:
+        """Fuse the stance-leg kinematics (module docstring, correction and new contact).
+
+        Args:
+            contact: per foot, True if the foot is a stance contact this tick (2).
+            rel_pos: ``z_p = R r_i`` per foot, world axes [m] (2 x 3); rows of swing feet are ignored.
+            vel_meas: ``z_v = -R dr_i/dt`` per foot, world [m/s] (2 x 3); rows of swing feet are ignored.
+        """
+        x, P = self.x, self.P
+        c0, c1 = bool(contact[0]), bool(contact[1])
+        fresh = (c0 and not self.in_contact[0], c1 and not self.in_contact[1])
+        for foot in range(N_FEET):
+            if fresh[foot]:
+                # new contact: c_i = p + z_p, covariance of that sum
+                cs = contact_slice(foot)
+                x[cs] = x[P_IDX] + rel_pos[foot]
+                P[cs, :] = P[P_IDX, :]
+                P[:, cs] = P[:, P_IDX]
+                P[cs, cs] += self._var_p_eye
+        self.in_contact[0], self.in_contact[1] = c0, c1
+        H, Rn, layout = self._measurement_model((c0, c1, *fresh))
+        if not layout:
+            return
+        z = self._z[: 3 * len(layout)]
+        for k, (foot, kind) in enumerate(layout):
+            if kind == 0:
+                cs = contact_slice(foot)
+                z[3 * k : 3 * k + 3] = rel_pos[foot] - (x[cs] - x[P_IDX])
+            else:
+                z[3 * k : 3 * k + 3] = vel_meas[foot] - x[V_IDX]
+        PHt = P @ H.T
+        S = H @ PHt
+        S += Rn
+        K = PHt @ np.linalg.inv(S)
+        x += K @ z
+        P -= K @ PHt.T
+        self.P = 0.5 * (P + P.T)
+        self.last_innovation = z.copy()
+
+    def __repr__(self) -> str:
+        return f"BaseKalmanFilter(config={self.config!r})"

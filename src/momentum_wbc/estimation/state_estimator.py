@@ -1,0 +1,232 @@
+"""The base state estimator: attitude filter + 15-state Kalman filter + stance-leg kinematics.
+
+One :meth:`StateEstimator.update` per control tick (500 Hz) turns a :class:`SensorReading` into the
+Pinocchio state ``(q, v)`` the controller takes instead of simulator truth:
+
+1. :class:`OrientationFilter`: ``R`` and the bias-corrected rate ``omega`` from the gyro, tilt corrected by
+   the accelerometer;
+2. :class:`BaseKalmanFilter` prediction with the accelerometer;
+3. :class:`LegKinematics`: ``r_i``, ``dr_i/dt`` of the contact points from the encoders and ``omega``;
+4. contact: a foot is a stance contact when the gait schedules it as stance **and** at least
+   ``min_switches`` of its switches are pressed; its measured point is the mean of its pressed points (all of
+   them if switches are not used). When that set changes during a stance, the filter's contact point moves by
+   the kinematic offset between the old and the new point (an exact shift, no information added);
+5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot.
+
+Output: ``q = [p, quat(R), q_j]``, ``v = [R^T v, omega, qdot_j]`` (base twist in the base frame, as
+:meth:`PinocchioRobot.update` expects). Joint angles and rates are passed through from the encoders.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validation import as_vector, check_positive
+from ..exceptions import InputError
+from .base_kf import N_FEET, BaseKalmanFilter, BaseKalmanFilterConfig
+from .leg_kinematics import LegKinematics
+from .orientation import OrientationFilter, OrientationFilterConfig
+from .readings import SensorReading
+
+FEET = ("right", "left")
+
+
+def stance_schedule(walking: bool, stance_side: str) -> np.ndarray:
+    """Feet the gait schedules as stance, ``(right, left)``: both while standing, else the stance side.
+
+    Args:
+        walking: whether the gait is stepping.
+        stance_side: ``"right"`` or ``"left"``.
+
+    Raises:
+        InputError: an unknown side.
+    """
+    if stance_side not in FEET:
+        raise InputError(f"stance_side={stance_side!r} but must be one of {FEET}")
+    if not walking:
+        return np.ones(N_FEET, dtype=bool)
+    out = np.zeros(N_FEET, dtype=bool)
+    out[FEET.index(stance_side)] = True
+    return out
+
+
+@dataclass
+class StateEstimatorConfig:
+    """Configuration of :class:`StateEstimator`.
+
+    Attributes:
+        dt: update period [s] (the controller's: 500 Hz).
+        orientation: attitude filter gains.
+        kf: Kalman filter noise model.
+        use_switches: require pressed foot switches for a contact (and use the pressed points).
+        use_gait: require the gait's stance schedule for a contact.
+        min_switches: pressed switches a stance foot needs (with ``use_switches``).
+    """
+
+    dt: float = 0.002
+    orientation: OrientationFilterConfig = field(default_factory=OrientationFilterConfig)
+    kf: BaseKalmanFilterConfig = field(default_factory=BaseKalmanFilterConfig)
+    use_switches: bool = True
+    use_gait: bool = True
+    min_switches: int = 1
+
+    def __post_init__(self):
+        check_positive(self.dt, "dt")
+        if not (self.use_switches or self.use_gait):
+            raise InputError("use_switches and use_gait are both False: no contact source")
+        if int(self.min_switches) < 1:
+            raise InputError(f"min_switches={self.min_switches} but must be >= 1")
+
+
+class StateEstimator:
+    """IMU + leg-kinematics base state estimator (module docstring).
+
+    Args:
+        kinematics: a :class:`LegKinematics` (or any object with its ``compute``, ``n_points``,
+            ``foot_point_index`` and ``nj``).
+        config: :class:`StateEstimatorConfig` (defaults if None).
+
+    Attributes:
+        orientation: the :class:`OrientationFilter`.
+        kf: the :class:`BaseKalmanFilter`.
+        contact: per foot, whether the last update used it as a stance contact.
+        q, v: the last estimate (Pinocchio convention).
+        last_update_s: wall time of the last :meth:`update` [s].
+    """
+
+    def __init__(self, kinematics: LegKinematics, config: StateEstimatorConfig | None = None):
+        self.config = config or StateEstimatorConfig()
+        self.kinematics = kinematics
+        self.orientation = OrientationFilter(self.config.orientation)
+        self.kf = BaseKalmanFilter(self.config.kf)
+        self.nj = int(kinematics.nj)
+        self.n_points = int(kinematics.n_points)
+        self.foot_point_index = [np.asarray(i, dtype=int) for i in kinematics.foot_point_index]
+        self.contact = np.zeros(N_FEET, dtype=bool)
+        self.q = np.zeros(7 + self.nj)
+        self.q[6] = 1.0
+        self.v = np.zeros(6 + self.nj)
+        self.last_update_s = 0.0
+        # per foot: averaging weights over the points of the current contact set (cached per switch pattern)
+        self._weights: dict = {}
+        self._touching: list[np.ndarray | None] = [None] * N_FEET
+        self._contact_now = np.zeros(N_FEET, dtype=bool)
+        self._rel_pos = np.zeros((N_FEET, 3))
+        self._vel_meas = np.zeros((N_FEET, 3))
+
+    def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
+        """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
+
+        Args:
+            q: Pinocchio configuration ``[x, y, z, qx, qy, qz, qw, q_j]`` (nq).
+            v: Pinocchio velocity (nv), default zero.
+            gyro_bias: initial gyro bias [rad/s] (default zero).
+            accel_bias: initial accelerometer bias [m/s^2] (default zero).
+        """
+        q = as_vector(q, "q", 7 + self.nj)
+        v = np.zeros(6 + self.nj) if v is None else as_vector(v, "v", 6 + self.nj)
+        self.orientation.reset(q[3:7], gyro_bias)
+        R = self.orientation.R
+        self.kf.reset(q[:3], R @ v[:3], accel_bias)
+        self.contact[:] = False
+        self._touching = [None] * N_FEET
+        self.q[:] = q
+        self.q[3:7] = self.orientation.quat
+        self.v[:] = v
+
+    def update(self, reading: SensorReading, stance=None) -> tuple[np.ndarray, np.ndarray]:
+        """One estimator tick (module docstring, steps 1-5).
+
+        Args:
+            reading: IMU, encoders and foot switches of this tick.
+            stance: per foot ``(right, left)``, whether the gait schedules it as stance (see
+                :func:`stance_schedule`); required when ``config.use_gait``.
+
+        Returns:
+            ``(q, v)``: the estimated state, Pinocchio convention (copies).
+
+        Raises:
+            InputError: wrong reading sizes or a missing ``stance``.
+        """
+        t0 = time.perf_counter()
+        cfg = self.config
+        if not isinstance(reading, SensorReading):
+            raise InputError(f"reading must be a SensorReading, got {type(reading).__name__}")
+        enc = reading.encoders
+        if enc.position.shape != (self.nj,):
+            raise InputError(f"reading.encoders.position has shape {enc.position.shape} but nj={self.nj}")
+        switches = reading.switches
+        if switches.shape != (self.n_points,):
+            raise InputError(f"reading.switches has shape {switches.shape} but n_points={self.n_points}")
+        if cfg.use_gait:
+            if stance is None:
+                raise InputError("stance is required when config.use_gait (see stance_schedule)")
+            stance = np.asarray(stance, dtype=bool)
+            if stance.shape != (N_FEET,):
+                raise InputError(f"stance has shape {stance.shape} but should be (2,)")
+        imu = reading.imu
+        dt = cfg.dt
+
+        R = self.orientation.update(imu.gyro, imu.accel, dt)
+        omega = self.orientation.omega
+        self.kf.predict(R, imu.accel, dt)
+        r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
+
+        contact = self._contact_now
+        for foot in range(N_FEET):
+            idx = self.foot_point_index[foot]
+            pressed = switches[idx]
+            n_pressed = int(np.count_nonzero(pressed))
+            on = bool(stance[foot]) if cfg.use_gait else True
+            if cfg.use_switches:
+                on = on and n_pressed >= cfg.min_switches
+            key = (foot, pressed.tobytes() if (cfg.use_switches and n_pressed) else b"all")
+            w = self._weights.get(key)
+            if w is None:
+                w = np.zeros(self.n_points)
+                sel = idx[pressed] if key[1] != b"all" else idx
+                w[sel] = 1.0 / len(sel)
+                self._weights[key] = w
+            if on:
+                point = w @ r
+                if self.contact[foot] and self._touching[foot] is not w:
+                    self.kf.shift_contact(foot, R @ (point - self._touching[foot] @ r))
+                self._rel_pos[foot] = R @ point
+                self._vel_meas[foot] = -(R @ (w @ r_dot))
+            contact[foot] = on
+            self._touching[foot] = w
+        self.kf.correct(contact, self._rel_pos, self._vel_meas)
+        self.contact[:] = contact
+
+        q, v = self.q, self.v
+        q[:3] = self.kf.position
+        q[3:7] = self.orientation.quat
+        q[7:] = enc.position
+        v[:3] = R.T @ self.kf.velocity
+        v[3:6] = omega
+        v[6:] = enc.velocity
+        self.last_update_s = time.perf_counter() - t0
+        return q.copy(), v.copy()
+
+    @property
+    def velocity_world(self) -> np.ndarray:
+        """Estimated base velocity, world frame [m/s]."""
+        return self.kf.velocity.copy()
+
+    @property
+    def position(self) -> np.ndarray:
+        """Estimated base position, world frame [m]."""
+        return self.kf.position.copy()
+
+    def __repr__(self) -> str:
+        return f"StateEstimator(config={self.config!r}, kinematics={self.kinematics!r})"
+
+
+def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle of the rotation ``R_a^T R_b`` [rad] (an orientation error metric)."""
+    c = (float(np.trace(R_a.T @ R_b)) - 1.0) / 2.0
+    return math.acos(max(-1.0, min(1.0, c)))
