@@ -68,7 +68,7 @@ class ControllerConfig:
     dt: float = 0.002
     com_height: float = 0.365
     touchdown_min_fraction: float = 0.5
-    touchdown_timeout: float = 0.02
+    touchdown_timeout: float = 0.1
     replan_stop: float = 0.05
     swing: SwingConfig = field(default_factory=SwingConfig)
     velocity_integral_gain: float = 0.3
@@ -159,13 +159,18 @@ class BipedController:
         R = self.robot.foot_rot[foot]
         return math.atan2(R[1, 0], R[0, 0])
 
-    def _begin_step(self, t: float) -> None:
+    def _begin_step(self, t: float, touched: bool = True) -> None:
         g, robot = self.gait, self.robot
         g.step_start = t
         g.step_index += 1
         st = FEET.index(g.stance_side)
         sw = 1 - st
+        ground_z = g.stance_anchor[2]
         g.stance_anchor = self._foot_center(st).copy()
+        # Ground height: the lowest point of the foot (a toe-first touchdown leaves the heel up); after a
+        # time-out the new stance foot is still in the air, so the known ground height is kept.
+        idx = robot.foot_point_index[st]
+        g.stance_anchor[2] = float(robot.point_pos[idx, 2].min()) if touched else ground_z
         g.T = self.config.planner.step_duration
         g.target = self._foot_center(sw)[:2].copy()
         g.target_yaw = self._foot_yaw(sw)
@@ -236,7 +241,7 @@ class BipedController:
                 g.stance_side = FEET[sw]
                 g.heading = g.target_yaw
                 self._update_velocity_correction(t, cmd)
-                self._begin_step(t)
+                self._begin_step(t, touched)
                 st, sw = sw, st
                 t_in = 0.0
             xi = robot.com[:2] + robot.vcom[:2] / self.omega

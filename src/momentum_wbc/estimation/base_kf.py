@@ -233,8 +233,8 @@ class BaseKalmanFilter:
         """
         self.x[contact_slice(foot)] += delta
 
-    def _measurement_model(self, key: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int]]]:
-        """``H``, the noise variances and the ``(row, foot, kind)`` layout for one contact pattern (cached)."""
+    def _measurement_model(self, key: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray, list]:
+        """``H``, the noise covariance and the ``(foot, kind)`` row layout of one contact pattern (cached)."""
         cached = self._models.get(key)
         if cached is not None:
             return cached

@@ -147,13 +147,13 @@ class OrientationFilter:
         if not (dt > 0.0 and math.isfinite(dt)):
             raise InputError(f"dt={dt} but must be finite and > 0")
         R = self.R
-        ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+        ax, ay, az = a.tolist()
         an = math.sqrt(ax * ax + ay * ay + az * az)
         ex = ey = ez = 0.0
         self.corrected = abs(an - cfg.gravity) < cfg.accel_gate
         if self.corrected:
             ax, ay, az = ax / an, ay / an, az / an
-            ux, uy, uz = float(R[2, 0]), float(R[2, 1]), float(R[2, 2])  # R^T e_z
+            ux, uy, uz = R[2].tolist()  # R^T e_z
             ex, ey, ez = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
             if cfg.ki > 0.0:
                 b = self.gyro_bias
@@ -161,9 +161,9 @@ class OrientationFilter:
                 b[1] -= cfg.ki * ey * dt
                 b[2] -= cfg.ki * ez * dt
                 np.clip(b, -cfg.max_bias, cfg.max_bias, out=b)
-        b = self.gyro_bias
-        wx, wy, wz = float(g[0] - b[0]), float(g[1] - b[1]), float(g[2] - b[2])
-        self.omega = np.array([wx, wy, wz])
+        omega = g - self.gyro_bias
+        self.omega = omega
+        wx, wy, wz = omega.tolist()
         wx, wy, wz = wx + cfg.kp * ex, wy + cfg.kp * ey, wz + cfg.kp * ez
         # q <- q (x) exp(omega dt / 2), exact for a constant rate over dt
         angle = math.sqrt(wx * wx + wy * wy + wz * wz) * dt
@@ -172,16 +172,21 @@ class OrientationFilter:
             dx, dy, dz, dw = wx * s, wy * s, wz * s, math.cos(angle / 2)
         else:
             dx, dy, dz, dw = 0.5 * wx * dt, 0.5 * wy * dt, 0.5 * wz * dt, 1.0
-        x, y, z, w = (float(c) for c in self.quat)
-        q = np.array([
+        x, y, z, w = self.quat.tolist()
+        x, y, z, w = (
             w * dx + x * dw + y * dz - z * dy,
             w * dy - x * dz + y * dw + z * dx,
             w * dz + x * dy - y * dx + z * dw,
             w * dw - x * dx - y * dy - z * dz,
+        )
+        n = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x * n, y * n, z * n, w * n
+        self.quat = np.array([x, y, z, w])
+        self.R = np.array([
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ])
-        q /= math.sqrt(float(q @ q))
-        self.quat = q
-        self.R = quat_xyzw_to_matrix(q)
         return self.R
 
     def __repr__(self) -> str:

@@ -111,12 +111,11 @@ class StateEstimator:
         self.q[6] = 1.0
         self.v = np.zeros(6 + self.nj)
         self.last_update_s = 0.0
-        # per foot: averaging weights over the points of the current contact set (cached per switch pattern)
-        self._weights: dict = {}
-        self._touching: list[np.ndarray | None] = [None] * N_FEET
-        self._contact_now = np.zeros(N_FEET, dtype=bool)
-        self._rel_pos = np.zeros((N_FEET, 3))
-        self._vel_meas = np.zeros((N_FEET, 3))
+        # contact flags, per-foot averaging weights over the measured points and a per-foot pattern id,
+        # cached per (switches, stance) pattern
+        self._models: dict = {}
+        self._W = np.zeros((N_FEET, self.n_points))
+        self._pattern: tuple = (None, None)
 
     def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
         """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
@@ -133,7 +132,7 @@ class StateEstimator:
         R = self.orientation.R
         self.kf.reset(q[:3], R @ v[:3], accel_bias)
         self.contact[:] = False
-        self._touching = [None] * N_FEET
+        self._pattern = (None, None)
         self.q[:] = q
         self.q[3:7] = self.orientation.quat
         self.v[:] = v
@@ -176,30 +175,16 @@ class StateEstimator:
         self.kf.predict(R, imu.accel, dt)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
 
-        contact = self._contact_now
+        contact, W, pattern = self._contact_model(switches, stance)
+        pts = W @ r
+        rel_pos = pts @ R.T
+        vel_meas = (W @ r_dot) @ -R.T
         for foot in range(N_FEET):
-            idx = self.foot_point_index[foot]
-            pressed = switches[idx]
-            n_pressed = int(np.count_nonzero(pressed))
-            on = bool(stance[foot]) if cfg.use_gait else True
-            if cfg.use_switches:
-                on = on and n_pressed >= cfg.min_switches
-            key = (foot, pressed.tobytes() if (cfg.use_switches and n_pressed) else b"all")
-            w = self._weights.get(key)
-            if w is None:
-                w = np.zeros(self.n_points)
-                sel = idx[pressed] if key[1] != b"all" else idx
-                w[sel] = 1.0 / len(sel)
-                self._weights[key] = w
-            if on:
-                point = w @ r
-                if self.contact[foot] and self._touching[foot] is not w:
-                    self.kf.shift_contact(foot, R @ (point - self._touching[foot] @ r))
-                self._rel_pos[foot] = R @ point
-                self._vel_meas[foot] = -(R @ (w @ r_dot))
-            contact[foot] = on
-            self._touching[foot] = w
-        self.kf.correct(contact, self._rel_pos, self._vel_meas)
+            if contact[foot] and self.contact[foot] and pattern[foot] != self._pattern[foot]:
+                # same stance, other pressed points: move the filter's contact point by the kinematic offset
+                self.kf.shift_contact(foot, rel_pos[foot] - R @ (self._W[foot] @ r))
+        self._W, self._pattern = W, pattern
+        self.kf.correct(contact, rel_pos, vel_meas)
         self.contact[:] = contact
 
         q, v = self.q, self.v
@@ -211,6 +196,31 @@ class StateEstimator:
         v[6:] = enc.velocity
         self.last_update_s = time.perf_counter() - t0
         return q.copy(), v.copy()
+
+    def _contact_model(self, switches: np.ndarray, stance) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """Contact flags, the weights ``W`` (2 x n_points) of each foot's measured point and pattern ids."""
+        cfg = self.config
+        key = (tuple(switches.tolist()), None if stance is None else tuple(bool(s) for s in stance))
+        model = self._models.get(key)
+        if model is not None:
+            return model
+        contact = np.zeros(N_FEET, dtype=bool)
+        W = np.zeros((N_FEET, self.n_points))
+        pattern = []
+        for foot in range(N_FEET):
+            idx = self.foot_point_index[foot]
+            pressed = switches[idx]
+            n_pressed = int(np.count_nonzero(pressed))
+            on = bool(stance[foot]) if cfg.use_gait else True
+            if cfg.use_switches:
+                on = on and n_pressed >= cfg.min_switches
+            sel = idx[pressed] if (cfg.use_switches and n_pressed) else idx
+            W[foot, sel] = 1.0 / len(sel)
+            contact[foot] = on
+            pattern.append(tuple(sel.tolist()))
+        model = (contact, W, tuple(pattern))
+        self._models[key] = model
+        return model
 
     @property
     def velocity_world(self) -> np.ndarray:

@@ -50,9 +50,21 @@ def _need(log: Mapping[str, np.ndarray], key: str) -> np.ndarray:
     return val
 
 
-def _new_figure(rows: int, cols: int = 1, size: tuple[float, float] = (7.0, 6.0), sharex: bool = True):
-    fig = Figure(figsize=size, dpi=DPI, layout="constrained")
+def _new_figure(
+    rows: int,
+    cols: int = 1,
+    size: tuple[float, float] = (7.0, 6.0),
+    sharex: bool = True,
+    hspace: float = 0.12,
+    wspace: float = 0.25,
+):
+    """A figure with an Agg canvas and fixed margins [in] (constrained layout would double the draw time)."""
+    fig = Figure(figsize=size, dpi=DPI)
     FigureCanvasAgg(fig)
+    w, h = size
+    fig.subplots_adjust(
+        left=0.8 / w, right=1 - 0.2 / w, bottom=0.5 / h, top=1 - 0.45 / h, hspace=hspace, wspace=wspace
+    )
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     return fig, axes
 
@@ -60,7 +72,7 @@ def _new_figure(rows: int, cols: int = 1, size: tuple[float, float] = (7.0, 6.0)
 def _save(fig: Figure, path: str | os.PathLike) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
     return path
 
 
@@ -162,9 +174,21 @@ def plot_swing_error(
     return _save(fig, path)
 
 
-def _colors(n: int) -> list:
-    base = ["tab:gray", "tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:brown"]
-    return [base[k % len(base)] for k in range(n)]
+#: Line colour per controller, the same in every figure.
+CONTROLLER_COLORS = {"standard": "tab:gray", "com": "tab:orange", "proposed": "tab:blue"}
+_OTHER_COLORS = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def _colors(labels) -> list:
+    """A colour per label: the controller's colour, others from a cycle."""
+    out, k = [], 0
+    for label in labels:
+        if label in CONTROLLER_COLORS:
+            out.append(CONTROLLER_COLORS[label])
+        else:
+            out.append(_OTHER_COLORS[k % len(_OTHER_COLORS)])
+            k += 1
+    return out
 
 
 def plot_com(
@@ -185,7 +209,7 @@ def plot_com(
         raise InputError("plot_com needs at least one log")
     fall_times = fall_times or {}
     fig, axes = _new_figure(3, size=(7.0, 7.0))
-    for (label, log), color in zip(logs.items(), _colors(len(logs)), strict=True):
+    for (label, log), color in zip(logs.items(), _colors(logs), strict=True):
         t = _need(log, "t")
         com = _need(log, "com")
         ref = _get(log, "com_ref")
@@ -277,9 +301,9 @@ def plot_compare(
     if not logs:
         raise InputError("plot_compare needs at least one log")
     fall_times = fall_times or {}
-    fig, axes = _new_figure(2, 2, size=(11.0, 7.0))
+    fig, axes = _new_figure(2, 2, size=(11.0, 7.0), hspace=0.2, wspace=0.22)
     panels = [axes[0, 0], axes[0, 1], axes[1, 0]]
-    for (label, log), color in zip(logs.items(), _colors(len(logs)), strict=True):
+    for (label, log), color in zip(logs.items(), _colors(logs), strict=True):
         t = _need(log, "t")
         com = _need(log, "com")
         ref = _get(log, "com_ref")
@@ -331,7 +355,9 @@ def plot_survival_map(
     n = len(directions)
     cols = min(n, 4)
     rows = int(np.ceil(n / cols))
-    fig, axes = _new_figure(rows, cols, size=(3.0 * cols + 1.0, 2.8 * rows + 0.6), sharex=False)
+    fig, axes = _new_figure(
+        rows, cols, size=(3.2 * cols + 0.8, 2.9 * rows + 0.6), sharex=False, hspace=0.55, wspace=0.35
+    )
     for k, direction in enumerate(directions):
         ax = axes[k // cols, k % cols]
         sel = [c for c in cells if float(c["direction_deg"]) == direction]

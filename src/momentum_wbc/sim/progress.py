@@ -85,7 +85,9 @@ class ProgressBar:
     def __enter__(self) -> ProgressBar:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.fraction = 1.0
         self.close()
 
     def __repr__(self) -> str:

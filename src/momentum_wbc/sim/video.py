@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InputError
+from ..exceptions import InputError, WbcError
 
 if "mujoco" not in sys.modules:
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -21,6 +21,10 @@ if "mujoco" not in sys.modules:
 import mujoco  # noqa: E402
 
 LOGGER = logging.getLogger(__name__)
+
+
+class RenderError(WbcError):
+    """Offscreen rendering is not possible in this process (no OpenGL context)."""
 
 
 def _load_model(model) -> mujoco.MjModel:
@@ -96,6 +100,7 @@ def render_states(
 
     Raises:
         InputError: ``qpos`` of the wrong shape, non-positive ``fps``/``dt``.
+        RenderError: no offscreen OpenGL context (``MUJOCO_GL`` unset when mujoco was imported, or no EGL).
     """
     mj_model = _load_model(model)
     qpos = np.asarray(qpos, dtype=float)
@@ -111,7 +116,13 @@ def render_states(
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
     idx = frame_indices(qpos.shape[0], dt, fps)
     frames = []
-    renderer = mujoco.Renderer(mj_model, height=height, width=width)
+    try:
+        renderer = mujoco.Renderer(mj_model, height=height, width=width)
+    except Exception as err:  # mujoco raises FatalError / RuntimeError without a GL platform
+        raise RenderError(
+            f"offscreen rendering failed ({err}); MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: set MUJOCO_GL=egl "
+            "before mujoco is first imported"
+        ) from err
     try:
         for k in idx:
             if not np.isfinite(qpos[k]).all():
@@ -130,4 +141,4 @@ def render_states(
     return path
 
 
-__all__ = ["frame_indices", "render_states"]
+__all__ = ["RenderError", "frame_indices", "render_states"]
