@@ -1,5 +1,8 @@
 """MomentumObserver and transfer-function tools: eq 16, discretization accuracy, stability, bad input."""
 
+import runpy
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.signal as ss
@@ -384,3 +387,18 @@ def test_bad_design_input():
         ObserverConfig.paper(0.0)
     with pytest.raises(ValueError, match="config.gains"):
         ObserverConfig(gains=[]).resolve_gains()
+
+
+def test_order_study_reproduces_fig3_ranking():
+    from momentum_wbc.observer.order_study import fig3_ranking_holds, order_study
+
+    rows = order_study(include_paper=False)
+    assert fig3_ranking_holds(rows)
+    steady = [row.steady_rms for row in rows]
+    assert steady == sorted(steady, reverse=True)  # noise falls with the order
+    assert all(abs(row.steady_bias) < 0.01 for row in rows)
+
+
+def test_standalone_example_runs():
+    path = Path(__file__).resolve().parents[1] / "examples" / "observer_standalone.py"
+    runpy.run_path(str(path), run_name="__main__")
