@@ -234,6 +234,8 @@ def test_leg_observer_bad_input(bruce):
         LegMomentumObserver(robot, DT, LegObserverConfig(points=()))
     with pytest.raises(ValueError, match="gains"):
         LegMomentumObserver(robot, DT, LegObserverConfig(observer=ObserverConfig(gains=[1.0, np.ones(3)])))
+    with pytest.raises(ValueError, match="pinv_damping"):
+        LegMomentumObserver(robot, DT, LegObserverConfig(pinv_damping=-1.0))
 
 
 # ---------------------------------------------------------------- CoM-wrench observer (refs 25, 27)

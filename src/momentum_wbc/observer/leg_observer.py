@@ -69,15 +69,15 @@ class LegObserverConfig:
             the stance-foot point). Each adds 3 unknowns; keep ``3 * len(points) <= nj`` for a unique fit.
         formulation: ``"paper"`` (eqs 5-8, leg momentum ``M_q qdot``) or ``"exact"`` (joint rows of
             ``M_c nu``, no eq-5 approximation).
-        damping: damping ``lambda`` of the pseudo-inverse of eq 17 [m] (Jacobian entries are in m/rad); it
-            biases a direction of singular value ``sigma`` by ``lambda^2 / sigma^2``.
+        pinv_damping: damping ``lambda`` of the pseudo-inverse of eq 17 [m] (Jacobian entries are in m/rad);
+            it biases a direction of singular value ``sigma`` by ``lambda^2 / sigma^2``.
         use_joint_damping: include the model's viscous joint damping ``-D qdot`` in the known force.
     """
 
     observer: ObserverConfig = field(default_factory=ObserverConfig)
     points: tuple[ExternalPoint, ...] = DEFAULT_POINTS
     formulation: Literal["paper", "exact"] = "paper"
-    damping: float = 1e-3
+    pinv_damping: float = 1e-3
     use_joint_damping: bool = True
 
 
@@ -135,9 +135,9 @@ class LegMomentumObserver:
         self.nj = int(robot.nj)
         self.nv = int(robot.nv)
         self.dt = check_positive(dt, "dt")
-        lambda2 = float(cfg.damping) ** 2
-        if not np.isfinite(lambda2) or cfg.damping < 0:
-            raise InputError(f"config.damping={cfg.damping} but must be finite and >= 0")
+        lambda2 = float(cfg.pinv_damping) ** 2
+        if not np.isfinite(lambda2) or cfg.pinv_damping < 0:
+            raise InputError(f"config.pinv_damping={cfg.pinv_damping} but must be finite and >= 0")
         self._lambda2_eye = lambda2 * np.eye(3 * len(cfg.points))
         self.observer = MomentumObserver.from_config(cfg.observer, self.dt, self.nj)
         if not cfg.points:

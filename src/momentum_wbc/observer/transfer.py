@@ -291,5 +291,5 @@ def gains_from_bandwidth(bandwidth, order: int, shape: str = "butterworth") -> n
     w = np.asarray(bandwidth, dtype=float)
     if w.ndim > 1 or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
         raise InputError(f"bandwidth={bandwidth!r} but must be a finite scalar or 1-D array, > 0 [rad/s]")
-    unit = gains_from_den(prototype_den(order, shape))
+    unit = np.round(gains_from_den(prototype_den(order, shape)), 12)  # drop the prototypes' float noise
     return unit[:, None] * w[None, :] if w.ndim == 1 else unit * float(w)
