@@ -87,7 +87,7 @@ def test_dc_gain_is_exactly_one(order, seed):
 
 def test_constant_disturbance_recovered_without_bias():
     rng = np.random.default_rng(1)
-    dt, n = 0.002, 800
+    dt, n = 0.002, 1500
     t = np.arange(n + 1) * dt
     for order in range(1, 6):
         gains = list(gains_from_poles(random_poles(rng, order, 10.0, 60.0)))
