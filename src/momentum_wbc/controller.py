@@ -57,6 +57,9 @@ class ControllerConfig:
             1.2 cm behind the foot centre on average, so that without it the robot walks about 0.15 m/s
             faster than commanded (docs/controller.md). 0 disables it.
         velocity_correction_limit: bound on that correction [m/s].
+        velocity_integral_window: steps whose mean velocity differs from the command by more than this are
+            not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
+            on them makes the planner under-step during the recovery.
         planner: planner configuration.
         observer: gains and discretization of the momentum observers (both the leg observer of mode
             ``"proposed"`` and the CoM-wrench observer of mode ``"com"``); default: order 3, 50 rad/s
@@ -71,7 +74,8 @@ class ControllerConfig:
     touchdown_timeout: float = 0.1
     replan_stop: float = 0.05
     swing: SwingConfig = field(default_factory=SwingConfig)
-    velocity_integral_gain: float = 0.3
+    velocity_integral_gain: float = 0.1
+    velocity_integral_window: float = 0.25
     velocity_correction_limit: float = 0.3
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -193,7 +197,9 @@ class BipedController:
             v = (robot.com[:2] - self._td_com) / (t - self._td_time)
             c, s = math.cos(self.gait.heading), math.sin(self.gait.heading)
             v_h = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
-            self._velocity_integral += np.asarray(cmd[:2]) - v_h
+            err = np.asarray(cmd[:2]) - v_h
+            if np.all(np.abs(err) <= cfg.velocity_integral_window):
+                self._velocity_integral += err
             lim = cfg.velocity_correction_limit
             self.velocity_correction = np.clip(cfg.velocity_integral_gain * self._velocity_integral, -lim, lim)
             self._velocity_integral = self.velocity_correction / cfg.velocity_integral_gain
