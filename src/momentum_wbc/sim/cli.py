@@ -504,7 +504,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     configs = [build_config(args, c) for c in controllers]
     _check_robot(args.robot)
     out = Path(args.out) if args.out else default_out(args.scenario, "compare")
-    jobs = [(cfg, out / cfg.controller, not args.no_plots, args.video) for cfg in configs]
+    # per-run figure sets are left to `sim`; compare draws one figure of all runs
+    jobs = [(cfg, out / cfg.controller, False, args.video) for cfg in configs]
 
     from .io import write_compare
     from .sweep import parallel_map

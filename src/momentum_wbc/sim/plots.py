@@ -5,7 +5,7 @@
   (Figs. 6 and 10);
 * :func:`plot_com`: CoM x/y/z with the reference, one line per run (Fig. 8);
 * :func:`plot_x_traces`: CoM, right foot, left foot and DCM along x (Fig. 12);
-* :func:`plot_compare`: CoM x/y/z and swing-foot error of several controllers in one figure;
+* :func:`plot_compare`: CoM x/y/z, swing-foot error and force estimates of several controllers in one figure;
 * :func:`plot_survival_map`: a push sweep's survived/fell grid (force magnitude vs onset, one panel per
   direction).
 
@@ -98,6 +98,21 @@ def has_push(log: Mapping[str, np.ndarray]) -> bool:
     return force is not None and bool(np.any(np.nan_to_num(np.abs(force)) > 0.0))
 
 
+def _max_abs(x: np.ndarray | None) -> float:
+    if x is None or not np.isfinite(x).any():
+        return 0.0
+    return float(np.nanmax(np.abs(x)))
+
+
+def _clip_ylim(ax, lo: float, hi: float) -> None:
+    """Keep autoscaling unless the data leave ``[lo, hi]`` (e.g. estimates after a fall), then clip to it."""
+    if hi <= lo:
+        return
+    y0, y1 = ax.get_ylim()
+    if y0 < lo or y1 > hi:
+        ax.set_ylim(max(y0, lo), min(y1, hi))
+
+
 def _mark_fall(ax, t: np.ndarray, y: np.ndarray, fall_time: float | None, color) -> None:
     if fall_time is None or t.size == 0:
         return
@@ -126,11 +141,13 @@ def plot_force_estimate(
     applied = _need(log, "push_force")
     est = _get(log, "f_hat")
     fig, axes = _new_figure(3, size=(7.0, 6.0))
+    f_max = _max_abs(applied)
     for j, ax in enumerate(axes[:, 0]):
         _shade_push(ax, t, _get(log, "push_on"))
         ax.plot(t, applied[:, j], color="k", lw=1.5, label="applied")
         if est is not None and np.isfinite(est[:, j]).any():
             ax.plot(t, est[:, j], color="tab:blue", lw=1.2, label="estimated")
+        _clip_ylim(ax, -2.5 * f_max, 2.5 * f_max)
         ax.set_ylabel(f"F{AXES[j]} [N]")
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="upper right", fontsize=8)
@@ -290,7 +307,10 @@ def plot_compare(
     fall_times: Mapping[str, float | None] | None = None,
     title: str = "",
 ) -> Path:
-    """One figure comparing controllers: CoM x, y, z (solid, reference dashed) and the swing-foot error.
+    """One figure comparing controllers (Figs. 5, 6, 8 side by side).
+
+    Panels: CoM x, y, z (solid, reference dashed) and the swing-foot error; with a push, also the force
+    magnitudes ``||f_hat||`` against the applied ``||f||`` and the estimate error ``||f_hat - f||``.
 
     Args:
         logs: controller -> run log.
@@ -301,7 +321,9 @@ def plot_compare(
     if not logs:
         raise InputError("plot_compare needs at least one log")
     fall_times = fall_times or {}
-    fig, axes = _new_figure(2, 2, size=(11.0, 7.0), hspace=0.2, wspace=0.22)
+    push = any(has_push(log) for log in logs.values())
+    rows = 3 if push else 2
+    fig, axes = _new_figure(rows, 2, size=(11.0, 3.4 * rows + 0.4), hspace=0.2, wspace=0.22)
     panels = [axes[0, 0], axes[0, 1], axes[1, 0]]
     for (label, log), color in zip(logs.items(), _colors(logs), strict=True):
         t = _need(log, "t")
@@ -318,15 +340,31 @@ def plot_compare(
         if err is not None:
             axes[1, 1].plot(t, err, color=color, lw=1.2, label=label)
             _mark_fall(axes[1, 1], t, err, fall, color)
-    first = next(iter(logs.values()))
-    for ax in (*panels, axes[1, 1]):
-        _shade_push(ax, _need(first, "t"), _get(first, "push_on"))
+        if push:
+            applied, est = _get(log, "push_force"), _get(log, "f_hat")
+            if applied is not None:  # dashed: applied (the onset follows each run's gait); solid: estimate
+                axes[2, 0].plot(t, np.linalg.norm(applied, axis=1), color=color, lw=1.6, ls="--")
+            if applied is not None and est is not None and np.isfinite(est).any():
+                axes[2, 0].plot(t, np.linalg.norm(est, axis=1), color=color, lw=1.1, label=label)
+                axes[2, 1].plot(t, np.linalg.norm(est - applied, axis=1), color=color, lw=1.2, label=label)
+    for ax in axes.flat:
+        for log in logs.values():  # the onset follows each run's gait
+            _shade_push(ax, _need(log, "t"), _get(log, "push_on"))
         ax.grid(alpha=0.3)
     for j, ax in enumerate(panels):
         ax.set_ylabel(f"CoM {AXES[j]} [m]")
     axes[1, 1].set_ylabel("swing-foot error [m]")
-    axes[1, 0].set_xlabel("time [s]")
-    axes[1, 1].set_xlabel("time [s]")
+    if push:
+        f_max = max(_max_abs(_get(log, "push_force")) for log in logs.values())
+        for ax in axes[2]:
+            _clip_ylim(ax, -0.05 * f_max, 2.5 * f_max)
+        axes[2, 0].set_ylabel("force magnitude [N]")
+        axes[2, 1].set_ylabel("estimate error [N]")
+        axes[2, 0].legend(
+            loc="upper left", fontsize=8, title="solid: estimate, dashed: applied", title_fontsize=7
+        )
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
     axes[0, 0].legend(loc="upper left", fontsize=8)
     fig.suptitle(title or "Controller comparison")
     return _save(fig, path)

@@ -120,8 +120,8 @@ def render_states(
         renderer = mujoco.Renderer(mj_model, height=height, width=width)
     except Exception as err:  # mujoco raises FatalError / RuntimeError without a GL platform
         raise RenderError(
-            f"offscreen rendering failed ({err}); MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: set MUJOCO_GL=egl "
-            "before mujoco is first imported"
+            f"offscreen rendering failed ({err}); MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
+            "set MUJOCO_GL=egl before mujoco is first imported"
         ) from err
     try:
         for k in idx:
@@ -129,7 +129,7 @@ def render_states(
                 continue
             data.qpos[:] = qpos[k]
             mujoco.mj_forward(mj_model, data)
-            cam.lookat[:] = qpos[k, :3]
+            cam.lookat[:] = [qpos[k, 0], qpos[k, 1], 0.6 * qpos[k, 2]]  # base x, y; mid-height of the robot
             renderer.update_scene(data, camera=cam)
             frames.append(renderer.render().copy())
     finally:
