@@ -130,13 +130,16 @@ class OrientationFilter:
         ])
         self.reset(quat, self.gyro_bias)
 
-    def update(self, gyro, accel, dt: float) -> np.ndarray:
+    def update(self, gyro, accel, dt: float, accel_world=None) -> np.ndarray:
         """One filter step (the equations of the module docstring).
 
         Args:
             gyro: measured angular velocity, base frame [rad/s] (3).
             accel: measured specific force, base frame [m/s^2] (3).
             dt: time since the last update [s].
+            accel_world: an estimate of the base's linear acceleration, world frame [m/s^2] (3), e.g. from the
+                leg-kinematics velocity; if given, the gravity reference is ``a_m - R^T accel_world`` instead
+                of ``a_m`` (the correction then no longer mistakes walking accelerations for tilt).
 
         Returns:
             The rotation matrix ``R`` (base to world), also in :attr:`R`.
@@ -147,6 +150,8 @@ class OrientationFilter:
         if not (dt > 0.0 and math.isfinite(dt)):
             raise InputError(f"dt={dt} but must be finite and > 0")
         R = self.R
+        if accel_world is not None:
+            a = a - R.T @ accel_world
         ax, ay, az = a.tolist()
         an = math.sqrt(ax * ax + ay * ay + az * az)
         ex = ey = ez = 0.0

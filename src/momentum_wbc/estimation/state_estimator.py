@@ -65,6 +65,12 @@ class StateEstimatorConfig:
         use_switches: require pressed foot switches for a contact (and use the pressed points).
         use_gait: require the gait's stance schedule for a contact.
         min_switches: pressed switches a stance foot needs (with ``use_switches``).
+        aided_gravity: give the attitude filter the base acceleration estimated by the Kalman filter (the
+            velocity change of the last tick), so that its gravity reference is ``a_m - R^T a`` rather than
+            ``a_m``: walking's horizontal accelerations, correlated with the base's sway, otherwise bias the
+            tilt by about 0.01-0.02 rad on BRUCE (docs/estimation.md).
+        gyro_calibration_time: for this long after :meth:`StateEstimator.reset` the robot is assumed still
+            and the gyro bias is the running mean of the gyro [s] (0 disables it).
     """
 
     dt: float = 0.002
@@ -73,9 +79,13 @@ class StateEstimatorConfig:
     use_switches: bool = True
     use_gait: bool = True
     min_switches: int = 1
+    aided_gravity: bool = True
+    gyro_calibration_time: float = 0.4
 
     def __post_init__(self):
         check_positive(self.dt, "dt")
+        if not (math.isfinite(self.gyro_calibration_time) and self.gyro_calibration_time >= 0):
+            raise InputError(f"gyro_calibration_time={self.gyro_calibration_time} must be finite and >= 0")
         if not (self.use_switches or self.use_gait):
             raise InputError("use_switches and use_gait are both False: no contact source")
         if int(self.min_switches) < 1:
@@ -114,6 +124,10 @@ class StateEstimator:
         # contact flags, per-foot averaging weights over the measured points and a per-foot pattern id,
         # cached per (switches, stance) pattern
         self._models: dict = {}
+        self._v_prev = np.zeros(3)
+        self._calib_left = 0.0
+        self._calib_sum = np.zeros(3)
+        self._calib_n = 0
         self._W = np.zeros((N_FEET, self.n_points))
         self._pattern: tuple = (None, None)
 
@@ -123,7 +137,8 @@ class StateEstimator:
         Args:
             q: Pinocchio configuration ``[x, y, z, qx, qy, qz, qw, q_j]`` (nq).
             v: Pinocchio velocity (nv), default zero.
-            gyro_bias: initial gyro bias [rad/s] (default zero).
+            gyro_bias: initial gyro bias [rad/s]; None: zero, then the running mean of the gyro over
+                ``config.gyro_calibration_time`` (the robot must stand still that long).
             accel_bias: initial accelerometer bias [m/s^2] (default zero).
         """
         q = as_vector(q, "q", 7 + self.nj)
@@ -131,6 +146,10 @@ class StateEstimator:
         self.orientation.reset(q[3:7], gyro_bias)
         R = self.orientation.R
         self.kf.reset(q[:3], R @ v[:3], accel_bias)
+        self._v_prev[:] = self.kf.velocity
+        self._calib_left = self.config.gyro_calibration_time if gyro_bias is None else 0.0
+        self._calib_sum = np.zeros(3)
+        self._calib_n = 0
         self.contact[:] = False
         self._pattern = (None, None)
         self.q[:] = q
@@ -170,7 +189,16 @@ class StateEstimator:
         imu = reading.imu
         dt = cfg.dt
 
-        R = self.orientation.update(imu.gyro, imu.accel, dt)
+        if self._calib_left > 0:
+            self._calib_n += 1
+            self._calib_sum += imu.gyro
+            self.orientation.gyro_bias[:] = self._calib_sum / self._calib_n
+            self._calib_left -= dt
+        accel_world = None
+        if cfg.aided_gravity:
+            accel_world = (self.kf.velocity - self._v_prev) / dt
+            self._v_prev[:] = self.kf.velocity
+        R = self.orientation.update(imu.gyro, imu.accel, dt, accel_world)
         omega = self.orientation.omega
         self.kf.predict(R, imu.accel, dt)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)

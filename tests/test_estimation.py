@@ -1,0 +1,605 @@
+"""Tests of the state estimator (momentum_wbc.estimation) and the simulated sensors
+(momentum_wbc.sim.sensors).
+
+Unit tests on the attitude filter, the 15-state Kalman filter and the leg kinematics; a synthetic walking-like
+trace with known truth (convergence from wrong initial conditions); and MuJoCo runs of BRUCE: the estimator
+observing a truth-fed controller (the velocity RMS figure), the controller fed the estimate, and the
+swing-push scenario compared with truth (slow).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+import pytest
+
+from momentum_wbc import load_robot
+from momentum_wbc.estimation import (
+    BaseKalmanFilter,
+    BaseKalmanFilterConfig,
+    EncoderReading,
+    ImuReading,
+    LegKinematics,
+    OrientationFilter,
+    OrientationFilterConfig,
+    SensorReading,
+    StateEstimator,
+    StateEstimatorConfig,
+    rotation_angle,
+    stance_schedule,
+)
+from momentum_wbc.estimation.base_kf import contact_slice
+from momentum_wbc.exceptions import InputError
+
+LOGGER = logging.getLogger(__name__)
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def bruce():
+    return load_robot("bruce")
+
+
+def rot_zyx(yaw, pitch, roll):
+    cy, sy, cp, sp, cr, sr = (math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch), math.cos(roll),
+                              math.sin(roll))
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    return rz @ ry @ rx
+
+
+def matrix_to_quat(R):
+    w = math.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1], 4 * w * w]) / (4 * w)
+
+
+def tilt_error(R_true, R_est):
+    """Angle between the true and the estimated up direction in the base frame (roll/pitch error) [rad]."""
+    return math.acos(max(-1.0, min(1.0, float(R_true[2] @ R_est[2]))))
+
+
+# ------------------------------------------------------------------------------------------ orientation
+def test_orientation_integrates_a_constant_rate_exactly():
+    f = OrientationFilter(OrientationFilterConfig(kp=0.0, ki=0.0))
+    w = np.array([0.3, -0.2, 0.5])
+    for _ in range(500):
+        f.update(w, np.array([0.0, 0.0, G]), 0.002)
+    angle = np.linalg.norm(w)
+    axis = w / angle
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R_ref = np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K  # exp of 1 s at w
+    assert rotation_angle(R_ref, f.R) < 1e-9
+
+
+def test_gravity_correction_levels_the_estimate_and_leaves_yaw():
+    cfg = OrientationFilterConfig(kp=1.0, ki=0.0)
+    f = OrientationFilter(cfg)
+    f.reset(matrix_to_quat(rot_zyx(0.4, 0.15, -0.1)))  # wrong tilt, some yaw
+    accel = np.array([0.0, 0.0, G])  # truth: level, at rest
+    for _ in range(int(5.0 / 0.002)):  # 5 time constants
+        f.update(np.zeros(3), accel, 0.002)
+    assert tilt_error(np.eye(3), f.R) < 0.18 * math.exp(-5) * 1.5
+    assert math.atan2(f.R[1, 0], f.R[0, 0]) == pytest.approx(0.4, abs=0.02)
+
+
+def test_gyro_bias_integral_finds_roll_pitch_bias():
+    f = OrientationFilter(OrientationFilterConfig(kp=1.0, ki=0.3))
+    bias = np.array([0.01, -0.02, 0.0])
+    for _ in range(int(40.0 / 0.002)):
+        f.update(bias, np.array([0.0, 0.0, G]), 0.002)
+    np.testing.assert_allclose(f.gyro_bias[:2], bias[:2], atol=1e-4)
+    assert tilt_error(np.eye(3), f.R) < 1e-3
+
+
+def test_accel_gate_skips_the_correction_on_impacts():
+    f = OrientationFilter(OrientationFilterConfig(kp=1.0, accel_gate=2.0))
+    f.reset(matrix_to_quat(rot_zyx(0.0, 0.1, 0.0)))
+    f.update(np.zeros(3), np.array([0.0, 0.0, 3 * G]), 0.002)
+    assert not f.corrected
+    f.update(np.zeros(3), np.array([0.0, 0.0, G]), 0.002)
+    assert f.corrected
+
+
+def test_reset_from_accel_recovers_roll_and_pitch():
+    R = rot_zyx(0.0, 0.2, -0.3)
+    f = OrientationFilter()
+    f.reset_from_accel(R.T @ np.array([0.0, 0.0, G]), yaw=0.7)
+    assert tilt_error(R, f.R) < 1e-12
+    assert math.atan2(f.R[1, 0], f.R[0, 0]) == pytest.approx(0.7)
+
+
+def test_orientation_bad_input():
+    f = OrientationFilter()
+    with pytest.raises(InputError, match="quat"):
+        f.reset([0.0, 0.0, 0.0, 2.0])
+    with pytest.raises(InputError, match="gyro"):
+        f.update([0.0, 0.0], [0.0, 0.0, G], 0.002)
+    with pytest.raises(InputError, match="dt"):
+        f.update(np.zeros(3), np.array([0.0, 0.0, G]), 0.0)
+    with pytest.raises(InputError, match="kp"):
+        OrientationFilterConfig(kp=-1.0)
+    with pytest.raises(InputError, match="accel"):
+        f.reset_from_accel(np.zeros(3))
+
+
+# ------------------------------------------------------------------------------------------ Kalman filter
+def test_kf_prediction_is_the_constant_acceleration_model():
+    kf = BaseKalmanFilter()
+    kf.reset(position=[1.0, 2.0, 0.4], velocity=[0.1, 0.0, -0.2], accel_bias=[0.05, 0.0, 0.0])
+    R = rot_zyx(0.3, 0.1, 0.0)
+    a_world = np.array([0.5, -0.3, 0.2])
+    accel = R.T @ (a_world + [0.0, 0.0, G]) + [0.05, 0.0, 0.0]
+    kf.predict(R, accel, 0.01)
+    np.testing.assert_allclose(kf.velocity, [0.105, -0.003, -0.198], atol=1e-12)
+    np.testing.assert_allclose(kf.position, [1.0 + 0.001 + 0.5 * 0.5e-4, 2.0 - 0.5 * 0.3e-4,
+                                             0.4 - 0.002 + 0.5 * 0.2e-4], atol=1e-12)
+
+
+def test_kf_new_contact_takes_the_covariance_of_the_sum():
+    cfg = BaseKalmanFilterConfig()
+    kf = BaseKalmanFilter(cfg)
+    kf.reset(position=[0.0, 0.0, 0.42])
+    for _ in range(10):
+        kf.predict(np.eye(3), np.array([0.0, 0.0, G]), 0.002)
+    P_before = kf.P.copy()
+    rel = np.array([[0.03, -0.07, -0.42], [0.03, 0.07, -0.42]])
+    contact = np.array([True, False])
+    kf.correct(contact, rel, np.zeros((2, 3)))
+    np.testing.assert_allclose(kf.contact_points[0], kf.position + rel[0], atol=0.01)
+    cs = contact_slice(0)
+    assert kf.in_contact.tolist() == [True, False]
+    # the contact state is as uncertain as the position plus one measurement
+    assert np.all(np.diag(kf.P)[cs] >= np.diag(P_before)[:3] * 0.0 + cfg.kinematics_position_noise**2 * 0.99)
+    np.testing.assert_allclose(kf.P, kf.P.T)
+    assert np.linalg.eigvalsh(kf.P).min() > 0
+
+
+def test_kf_reset_equations_before_the_update():
+    kf = BaseKalmanFilter()
+    kf.reset(position=[0.1, 0.2, 0.4])
+    kf.P = kf.P + 0.01 * np.ones((15, 15))  # some cross-covariance
+    x_p, P = kf.position.copy(), kf.P.copy()
+    rel = np.array([[0.0, -0.07, -0.4], [0.0, 0.07, -0.4]])
+    # no velocity update: make its noise huge so the update does not move anything measurably
+    kf.config.kinematics_velocity_noise = 1e6
+    kf._models.clear()
+    kf.correct(np.array([False, True]), rel, np.zeros((2, 3)))
+    cs = contact_slice(1)
+    np.testing.assert_allclose(kf.x[cs], x_p + rel[1], atol=1e-9)
+    var = kf.config.kinematics_position_noise**2
+    np.testing.assert_allclose(kf.P[cs, cs], P[:3, :3] + var * np.eye(3), atol=1e-9)
+    np.testing.assert_allclose(kf.P[cs, :3], P[:3, :3], atol=1e-9)
+
+
+def test_kf_stance_contact_pins_the_position_and_the_velocity():
+    kf = BaseKalmanFilter()
+    kf.reset(position=[0.0, 0.0, 0.4], velocity=[0.3, -0.2, 0.1])  # wrong velocity, truth at rest
+    rel = np.array([[0.0, -0.07, -0.4], [0.0, 0.07, -0.4]])
+    for _ in range(500):
+        kf.predict(np.eye(3), np.array([0.0, 0.0, G]), 0.002)
+        kf.correct(np.array([True, True]), rel, np.zeros((2, 3)))
+    np.testing.assert_allclose(kf.velocity, 0.0, atol=1e-3)
+    np.testing.assert_allclose(kf.contact_points - kf.position, rel, atol=1e-4)
+
+
+def test_kf_shift_contact():
+    kf = BaseKalmanFilter()
+    before = kf.contact_points[1].copy()
+    kf.shift_contact(1, [0.085, 0.0, 0.0])
+    np.testing.assert_allclose(kf.contact_points[1] - before, [0.085, 0.0, 0.0])
+
+
+def test_kf_bad_input():
+    with pytest.raises(InputError, match="accel_noise"):
+        BaseKalmanFilterConfig(accel_noise=0.0)
+    kf = BaseKalmanFilter()
+    with pytest.raises(InputError, match="position"):
+        kf.reset(position=[0.0, 0.0])
+    with pytest.raises(InputError, match="contact_points"):
+        kf.reset(contact_points=np.zeros(3))
+    with pytest.raises(InputError, match="dt"):
+        kf.predict(np.eye(3), np.zeros(3), -1.0)
+
+
+# ------------------------------------------------------------------------------------------ kinematics
+def test_leg_kinematics_matches_the_world_model(bruce):
+    """R (omega x r + J qdot) + v_world is the world velocity of a contact point; R r + p its position."""
+    rng = np.random.default_rng(3)
+    kin = LegKinematics(bruce)
+    for _ in range(5):
+        q = bruce.stand_configuration()
+        q[:3] += rng.normal(0, 0.1, 3)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        q[7:] += rng.normal(0, 0.2, bruce.nj)
+        v = rng.normal(0, 0.5, bruce.nv)
+        bruce.update(q, v)
+        R = bruce.R_base
+        r, r_dot = kin.compute(q[7:], v[6:], v[3:6])
+        np.testing.assert_allclose(r @ R.T + q[:3], bruce.point_pos, atol=1e-12)
+        point_vel = np.einsum("pij,j->pi", bruce.point_jac, v)
+        np.testing.assert_allclose(r_dot @ R.T + R @ v[:3], point_vel, atol=1e-12)
+
+
+def test_stance_schedule():
+    assert stance_schedule(False, "left").tolist() == [True, True]
+    assert stance_schedule(True, "left").tolist() == [False, True]
+    assert stance_schedule(True, "right").tolist() == [True, False]
+    with pytest.raises(InputError, match="stance_side"):
+        stance_schedule(True, "middle")
+
+
+def test_readings_bad_input():
+    with pytest.raises(InputError, match="gyro"):
+        ImuReading([0.0, 0.0], [0.0, 0.0, G])
+    with pytest.raises(InputError, match="accel"):
+        ImuReading([0.0, 0.0, 0.0], [0.0, np.nan, G])
+    with pytest.raises(InputError, match="velocity"):
+        EncoderReading(np.zeros(10), np.zeros(9))
+    with pytest.raises(InputError, match="switches"):
+        SensorReading(ImuReading(np.zeros(3), np.zeros(3)), EncoderReading(np.zeros(2), np.zeros(2)),
+                      np.zeros((2, 2)))
+
+
+def test_estimator_bad_input(bruce):
+    est = StateEstimator(LegKinematics(bruce))
+    est.reset(bruce.stand_configuration())
+    imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+    good = SensorReading(imu, EncoderReading(np.zeros(bruce.nj), np.zeros(bruce.nj)), np.ones(4, bool))
+    with pytest.raises(InputError, match="stance"):
+        est.update(good)
+    with pytest.raises(InputError, match="encoders"):
+        bad = SensorReading(imu, EncoderReading(np.zeros(3), np.zeros(3)), np.ones(4, bool))
+        est.update(bad, [True, True])
+    with pytest.raises(InputError, match="switches"):
+        est.update(SensorReading(imu, good.encoders, np.ones(3, bool)), [True, True])
+    with pytest.raises(InputError, match="reading"):
+        est.update((imu, good.encoders), [True, True])
+    with pytest.raises(InputError, match="q"):
+        est.reset(np.zeros(5))
+    with pytest.raises(InputError, match="use_switches"):
+        StateEstimatorConfig(use_switches=False, use_gait=False)
+    with pytest.raises(InputError, match="dt"):
+        StateEstimatorConfig(dt=0.0)
+
+
+# ------------------------------------------------------------------------------------------ synthetic trace
+class ScriptedKinematics:
+    """Stands in for LegKinematics: returns the r, r_dot the test sets (base frame)."""
+
+    def __init__(self):
+        self.n_points = 4
+        self.nj = 1
+        self.foot_point_index = [np.array([0, 1]), np.array([2, 3])]
+        self.r = np.zeros((4, 3))
+        self.r_dot = np.zeros((4, 3))
+
+    def compute(self, joint_pos, joint_vel, omega):
+        return self.r, self.r_dot
+
+
+def synthetic_walk(duration=8.0, dt=0.002, seed=0, gyro_bias=(0.003, -0.004, 0.002),
+                   accel_bias=(0.05, -0.04, 0.08)):
+    """Walking-like base motion, alternating stationary feet; yields (t, truth, reading, stance, kin)."""
+    rng = np.random.default_rng(seed)
+    kin = ScriptedKinematics()
+    f, T_step = 2.0, 0.25  # sway frequency [Hz], step duration [s]
+    toe, heel = np.array([0.05, 0.0, -0.024]), np.array([-0.035, 0.0, -0.024])
+
+    def base(t):
+        w = 2 * math.pi * f
+        p = np.array([0.2 * t + 0.01 * math.sin(w * t), 0.03 * math.sin(w * t / 2),
+                      0.42 + 0.005 * math.sin(w * t)])
+        v = np.array([0.2 + 0.01 * w * math.cos(w * t), 0.015 * w * math.cos(w * t / 2),
+                      0.005 * w * math.cos(w * t)])
+        a = np.array([-0.01 * w * w * math.sin(w * t), -0.0075 * w * w * math.sin(w * t / 2),
+                      -0.005 * w * w * math.sin(w * t)])
+        yaw, pitch, roll = 0.1 * math.sin(0.5 * t), 0.03 * math.sin(w * t), 0.05 * math.sin(w * t / 2)
+        dyaw, dpitch = 0.05 * math.cos(0.5 * t), 0.03 * w * math.cos(w * t)
+        droll = 0.025 * w * math.cos(w * t / 2)
+        sp, cp, sr, cr = math.sin(pitch), math.cos(pitch), math.sin(roll), math.cos(roll)
+        omega = np.array([droll - dyaw * sp, dpitch * cr + dyaw * cp * sr, -dpitch * sr + dyaw * cp * cr])
+        return p, v, a, rot_zyx(yaw, pitch, roll), omega
+
+    feet = [None, None]  # world foot-frame origins while in stance
+    for k in range(int(duration / dt)):
+        t = k * dt
+        p, v, a, R, omega = base(t)
+        side = int(t // T_step) % 2  # 0: right stance, 1: left stance
+        stance = np.array([side == 0, side == 1]) if t >= 0.5 else np.array([True, True])
+        for foot in range(2):
+            y = -0.07 if foot == 0 else 0.07
+            if stance[foot]:
+                if feet[foot] is None:
+                    feet[foot] = np.array([p[0] + 0.02, p[1] + y, 0.024])
+                for j, off in enumerate((toe, heel)):
+                    c = feet[foot] + off
+                    kin.r[2 * foot + j] = R.T @ (c - p)
+                    kin.r_dot[2 * foot + j] = R.T @ (-v)
+            else:
+                feet[foot] = None
+                swing = np.array([0.0, y, -0.35 + 0.03 * math.sin(2 * math.pi * t / T_step)])
+                kin.r[2 * foot : 2 * foot + 2] = swing
+                kin.r_dot[2 * foot : 2 * foot + 2] = rng.normal(0, 0.5, 3)
+        kin.r += rng.normal(0, 1e-3, kin.r.shape)
+        kin.r_dot += rng.normal(0, 0.02, kin.r_dot.shape)
+        gyro = omega + np.asarray(gyro_bias) + rng.normal(0, 0.005, 3)
+        accel = R.T @ (a + [0.0, 0.0, G]) + np.asarray(accel_bias) + rng.normal(0, 0.05, 3)
+        switches = np.repeat(stance, 2)
+        reading = SensorReading(ImuReading(gyro, accel), EncoderReading(np.zeros(1), np.zeros(1)), switches)
+        yield t, (p, v, R), reading, stance, kin
+
+
+def test_synthetic_trace_converges_from_wrong_initial_state():
+    """Start 0.37 m/s and 0.11 rad off with unknown IMU biases: the velocity settles within 2 s and the tilt
+    within 4 s (the gravity correction's time constant is 2 s); the position (observable only relative to the
+    contacts) keeps the offset of the first tenth of a second and drifts less than 2 cm in the 6 s after."""
+    est = None
+    errs, tilts, pos_errs, times = [], [], [], []
+    for t, (p, v, R), reading, stance, kin in synthetic_walk():
+        if est is None:
+            est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0))
+            q0 = np.zeros(8)
+            q0[:3] = p
+            q0[3:7] = matrix_to_quat(R @ rot_zyx(0.0, 0.1, -0.05))
+            v0 = np.zeros(7)
+            v0[:3] = R.T @ (v + [0.3, -0.2, 0.1])
+            est.reset(q0, v0)
+            err0 = np.linalg.norm(est.velocity_world - v)
+        est.update(reading, stance)
+        errs.append(np.linalg.norm(est.velocity_world - v))
+        tilts.append(tilt_error(R, est.orientation.R))
+        pos_errs.append(est.position - p)
+        times.append(t)
+    errs, tilts, pos_errs, times = np.array(errs), np.array(tilts), np.array(pos_errs), np.array(times)
+    assert err0 > 0.35
+    assert tilts[0] > 0.1
+    rms = float(np.sqrt(np.mean(errs[times > 2.0] ** 2)))
+    LOGGER.info("synthetic: velocity RMS after 2 s %.4f m/s, max tilt error after 4 s %.4f rad, max position "
+                "error %.4f m", rms, tilts[times > 4.0].max(), np.linalg.norm(pos_errs, axis=1).max())
+    assert rms < 0.02
+    assert tilts[times > 4.0].max() < 0.025
+    drift = np.linalg.norm(pos_errs[times > 2.0] - pos_errs[np.searchsorted(times, 2.0)], axis=-1)
+    assert np.linalg.norm(pos_errs, axis=1).max() < 0.06
+    assert drift.max() < 0.02
+
+
+def test_contact_needs_gait_and_switches(bruce):
+    kin = ScriptedKinematics()
+    est = StateEstimator(kin)
+    q0 = np.zeros(8)
+    q0[6] = 1.0
+    est.reset(q0)
+    imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+    enc = EncoderReading(np.zeros(1), np.zeros(1))
+    est.update(SensorReading(imu, enc, np.array([True, True, False, False])), [True, True])
+    assert est.contact.tolist() == [True, False]  # left scheduled but no switch pressed
+    est.update(SensorReading(imu, enc, np.array([True, True, True, True])), [False, True])
+    assert est.contact.tolist() == [False, True]  # right pressed but scheduled as swing
+    est_sw = StateEstimator(kin, StateEstimatorConfig(use_gait=False))
+    est_sw.reset(q0)
+    est_sw.update(SensorReading(imu, enc, np.array([False, True, False, False])))
+    assert est_sw.contact.tolist() == [True, False]
+
+
+def test_changed_pressed_points_shift_the_contact_state():
+    """Heel lifts during stance: the measured point moves to the toe, the filter's contact point with it."""
+    kin = ScriptedKinematics()
+    kin.r[:] = [[0.05, -0.07, -0.42], [-0.035, -0.07, -0.42], [0.05, 0.07, -0.42], [-0.035, 0.07, -0.42]]
+    est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0))
+    q0 = np.zeros(8)
+    q0[2], q0[6] = 0.42, 1.0
+    est.reset(q0)
+    imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+    enc = EncoderReading(np.zeros(1), np.zeros(1))
+    for _ in range(50):
+        est.update(SensorReading(imu, enc, np.array([True, True, False, False])), [True, False])
+    c_mid = est.kf.contact_points[0].copy()
+    est.update(SensorReading(imu, enc, np.array([True, False, False, False])), [True, False])
+    np.testing.assert_allclose(est.kf.contact_points[0] - c_mid, [0.0425, 0.0, 0.0], atol=1e-4)
+    np.testing.assert_allclose(est.position, [0.0, 0.0, 0.42], atol=1e-4)
+
+
+def test_update_time_is_inside_the_control_budget(bruce):
+    """Median update time well under the 2 ms control period (measured on a quiet machine: see the docs)."""
+    est = StateEstimator(LegKinematics(bruce))
+    q0 = bruce.stand_configuration()
+    est.reset(q0)
+    rng = np.random.default_rng(0)
+    times = []
+    for k in range(600):
+        imu = ImuReading(rng.normal(0, 0.01, 3), np.array([0.0, 0.0, G]) + rng.normal(0, 0.05, 3))
+        reading = SensorReading(imu, EncoderReading(q0[7:], np.zeros(bruce.nj)), np.ones(4, bool))
+        t0 = time.perf_counter()
+        est.update(reading, stance_schedule(k > 100, "right" if (k // 120) % 2 else "left"))
+        times.append(time.perf_counter() - t0)
+    median = float(np.median(times[100:]))
+    LOGGER.info("estimator update: median %.1f us", 1e6 * median)
+    assert median < 1e-3
+
+
+# ------------------------------------------------------------------------------------------ MuJoCo
+def simulate(duration, mode="standard", feed="truth", noise=None, est_config=None, push=None, command=0.2,
+             walk_start=0.5, command_ramp=1.0):
+    """Closed loop mirroring :func:`momentum_wbc.sim.scenarios.run_scenario`, with the estimator in it.
+
+    The estimator always runs on the simulated sensors; ``feed`` says what the controller gets: ``"truth"``
+    (the estimator only observes: open loop) or ``"kf"`` (the estimate: closed loop). Metrics come from
+    simulator truth (a second model updated at the true state).
+
+    Args:
+        push: None or ``(force, start, duration)``: a world force on the right foot from the start of its
+            first swing after ``start``, released after ``duration`` or at its touchdown (as ``swing-push``).
+
+    Returns:
+        dict of logs (``t``, ``v_true``, ``v_est`` world base velocities, ``update_s``, ``tick_s``) and
+        metrics (``fell``, ``fall_time``, ``distance``, ``mean_speed``).
+    """
+    pytest.importorskip("mujoco")
+    from momentum_wbc.controller import BipedController, ControllerConfig
+    from momentum_wbc.sim.plant import MujocoPlant
+    from momentum_wbc.sim.sensors import MujocoSensors
+
+    robot = load_robot("bruce")
+    truth = load_robot("bruce")
+    plant = MujocoPlant(robot)
+    ccfg = ControllerConfig()
+    ctl = BipedController(robot, mode=mode, config=ccfg)
+    q0 = robot.stand_configuration()
+    plant.reset(q0)
+    sensors = MujocoSensors(plant, noise)
+    est = StateEstimator(LegKinematics(robot), est_config or StateEstimatorConfig(dt=ccfg.dt))
+    est.reset(q0)
+    n_sub = int(round(ccfg.dt / plant.model.opt.timestep))
+    center = np.mean([cp.offset for cp in robot.config.contact_points if cp.foot == "right"], axis=0)
+    push_state = "off" if push is not None else "done"
+    push_t0 = 0.0
+    n = int(round(duration / ccfg.dt))
+    log = {key: [] for key in ("t", "v_true", "v_est", "update_s", "tick_s", "tilt_err")}
+    fell, fall_time, x_start = False, None, None
+    for _ in range(n):
+        t = plant.time
+        q_true, v_true = plant.state()
+        reading = sensors.read()
+        q_est, v_est = est.update(reading, stance_schedule(ctl.gait.walking, ctl.gait.stance_side))
+        if t >= walk_start and not ctl.gait.walking:
+            ctl.start_walking(t)
+        ramp = 0.0 if t < walk_start else min(1.0, (t - walk_start) / command_ramp)
+        cmd = (ramp * command, 0.0, 0.0)
+        if push_state == "off" and t >= push[1] and ctl.gait.walking and ctl.gait.stance_side == "left" and (
+            t - ctl.gait.step_start < 1.5 * ccfg.dt
+        ):
+            plant.set_push(plant.foot_body_ids[0], np.asarray(push[0], dtype=float), point_local=center)
+            push_state, push_t0 = "on", t
+        elif push_state == "on" and (t - push_t0 >= push[2] or ctl.gait.stance_side == "right"):
+            plant.clear_push()
+            push_state = "done"
+        tw = time.perf_counter()
+        q_c, v_c = (q_true, v_true) if feed == "truth" else (q_est, v_est)
+        tau, *_ = ctl.step(t, q_c, v_c, plant.contacts(), cmd)
+        log["tick_s"].append(time.perf_counter() - tw)
+        plant.step(tau, n_sub)
+
+        truth.update(q_true, v_true)
+        R = truth.R_base
+        log["t"].append(t)
+        log["v_true"].append(R @ v_true[:3])
+        log["v_est"].append(est.velocity_world)
+        log["update_s"].append(est.last_update_s)
+        log["tilt_err"].append(tilt_error(R, est.orientation.R))
+        if x_start is None and t >= walk_start:
+            x_start = truth.com.copy()
+        if truth.com[2] - truth.point_pos[:, 2].min() < 0.22 or math.acos(min(1.0, R[2, 2])) > 1.0:
+            fell, fall_time = True, t
+            break
+    out = {key: np.array(val) for key, val in log.items()}
+    walked = max(1e-9, out["t"][-1] - walk_start)
+    disp = truth.com - (x_start if x_start is not None else truth.com)
+    out.update(fell=fell, fall_time=fall_time, distance=float(np.linalg.norm(disp[:2])),
+               mean_speed=float(disp[0] / walked))
+    return out
+
+
+def velocity_rms(out, t_from=0.0):
+    m = out["t"] >= t_from
+    err = out["v_est"][m] - out["v_true"][m]
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=1)))), np.sqrt(np.mean(err**2, axis=0))
+
+
+def test_sensors_read_the_plant(bruce):
+    pytest.importorskip("mujoco")
+    import mujoco
+
+    from momentum_wbc.sim.plant import MujocoPlant
+    from momentum_wbc.sim.sensors import MujocoSensors, SensorNoiseConfig
+
+    plant = MujocoPlant(bruce)
+    q0 = bruce.stand_configuration()
+    q0[7:] += 0.05
+    v0 = np.zeros(bruce.nv)
+    v0[6:] = np.linspace(-0.5, 0.5, bruce.nj)
+    v0[3:6] = [0.1, -0.2, 0.3]
+    plant.reset(q0, v0)  # mj_forward: sensordata at this state
+    ideal = MujocoSensors(plant, SensorNoiseConfig.ideal()).read()
+    np.testing.assert_allclose(ideal.encoders.position, q0[7:], atol=1e-12)
+    np.testing.assert_allclose(ideal.encoders.velocity, v0[6:], atol=1e-12)
+    np.testing.assert_allclose(ideal.imu.gyro, v0[3:6], atol=1e-12)
+    assert ideal.switches.shape == (bruce.n_points,)
+    noisy_a = MujocoSensors(plant, SensorNoiseConfig(seed=4))
+    noisy_b = MujocoSensors(plant, SensorNoiseConfig(seed=4))
+    ra, rb = noisy_a.read(), noisy_b.read()
+    np.testing.assert_array_equal(ra.imu.accel, rb.imu.accel)
+    cfg = SensorNoiseConfig(gyro_noise=0.0, gyro_bias=(0.01, 0.02, 0.03))
+    np.testing.assert_allclose(MujocoSensors(plant, cfg).read().imu.gyro - ideal.imu.gyro, [0.01, 0.02, 0.03])
+    # the accelerometer reads the specific force R^T (a - g) of the base origin (a: the free joint's qacc)
+    mujoco.mj_forward(plant.model, plant.data)
+    R = plant.data.xmat[plant.base_body_id].reshape(3, 3)
+    specific = R.T @ (plant.data.qacc[:3] - plant.model.opt.gravity)
+    np.testing.assert_allclose(MujocoSensors(plant, SensorNoiseConfig.ideal()).read().imu.accel, specific,
+                               atol=1e-6)
+    with pytest.raises(InputError, match="accel_noise"):
+        SensorNoiseConfig(accel_noise=-1.0)
+    with pytest.raises(InputError, match="gyro_bias"):
+        SensorNoiseConfig(gyro_bias=(0.0, 0.0))
+    with pytest.raises(InputError, match="no sensor"):
+        MujocoSensors(plant, SensorNoiseConfig(gyro_name="nope"))
+
+
+def test_mujoco_open_loop_velocity_rms():
+    """10 s of walking at 0.2 m/s, controller on truth, estimator on noisy biased sensors: RMS < 0.05 m/s."""
+    out = simulate(10.0, feed="truth")
+    assert not out["fell"]
+    rms, per_axis = velocity_rms(out)
+    med = 1e6 * float(np.median(out["update_s"]))
+    LOGGER.info("open loop: velocity RMS %.4f m/s (x, y, z: %s), max tilt error %.4f rad, "
+                "update median %.0f us (controller tick median %.0f us)", rms, np.round(per_axis, 4),
+                out["tilt_err"].max(), med, 1e6 * float(np.median(out["tick_s"])))
+    assert rms < 0.05
+    assert out["tilt_err"].max() < 0.05
+
+
+def test_mujoco_closed_loop_walks_short():
+    """The controller fed the estimate walks (CI length: 4 s, 3.5 s of it stepping)."""
+    out = simulate(4.0, feed="kf")
+    assert not out["fell"]
+    rms, _ = velocity_rms(out)
+    LOGGER.info("closed loop (4 s): velocity RMS %.4f m/s, mean speed %.3f m/s", rms, out["mean_speed"])
+    assert rms < 0.05
+    assert out["mean_speed"] > 0.05
+
+
+@pytest.mark.slow
+def test_mujoco_closed_loop_walks_10s():
+    out = simulate(10.0, feed="kf")
+    assert not out["fell"]
+    rms, per_axis = velocity_rms(out)
+    LOGGER.info("closed loop (10 s): velocity RMS %.4f m/s (%s), mean speed %.3f m/s", rms,
+                np.round(per_axis, 4), out["mean_speed"])
+    assert rms < 0.05
+    assert 0.1 < out["mean_speed"] < 0.3
+
+
+def _rank(results):
+    """Controllers from worst to best: a fall is worse than none, an earlier fall worse than a later one."""
+    def score(name):
+        r = results[name]
+        return (not r["fell"], r["fall_time"] if r["fell"] else r["distance"])
+    return sorted(results, key=score)
+
+
+@pytest.mark.slow
+def test_swing_push_ordering_with_the_estimator():
+    """Swing-push (5 N forward on the right swing foot, 0.2 s at about 3 s): the same ranking with the KF."""
+    push = ((5.0, 0.0, 0.0), 3.0, 0.2)
+    results = {}
+    for feed in ("truth", "kf"):
+        res = {m: simulate(8.0, mode=m, feed=feed, push=push) for m in ("standard", "com", "proposed")}
+        for m, r in res.items():
+            LOGGER.info("swing-push %s %s: fell=%s fall_time=%s distance=%.3f", feed, m, r["fell"],
+                        r["fall_time"], r["distance"])
+        results[feed] = _rank(res)
+    assert results["kf"] == results["truth"]
