@@ -61,11 +61,19 @@ class ControllerConfig:
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
             on them makes the planner under-step during the recovery.
         planner: planner configuration.
-        observer: gains and discretization of the momentum observers (both the leg observer of mode
-            ``"proposed"`` and the CoM-wrench observer of mode ``"com"``); default: order 3, 50 rad/s
-            Butterworth (docs/observer.md explains why not the printed gains read literally).
+        observer: gains and discretization of the leg momentum observer of mode ``"proposed"``. Default:
+            order 3, Butterworth, 150 rad/s, the fastest of {50, 100, 150, 250} rad/s that keeps BRUCE's flat
+            walk stable with the estimate compensated; it brings a 5 N swing-foot push within 2 cm (the
+            paper's figure) where 50 rad/s lets the foot drift 5 cm. The paper's printed gains read literally
+            are 50 s slow (docs/observer.md).
+        com_observer: the CoM-wrench observer of mode ``"com"`` (the literature baseline). Default: order 3,
+            Butterworth, 20 rad/s: at 50 rad/s and above the compensated baseline falls on flat ground within
+            3 s (touch-down transients fed back through the CoM task), at 10 and 20 rad/s it walks; we keep
+            the faster of the two so the baseline is as good as we could make it.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
-            ``observer`` above).
+            ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
+            momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
+            as a disturbance (docs/observer.md: 3.6 N of spurious swing force at 6 rad/s with "paper").
     """
 
     dt: float = 0.002
@@ -81,8 +89,9 @@ class ControllerConfig:
     standing_kd: float = 50.0
     wbc: WBCConfig = field(default_factory=WBCConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    observer: ObserverConfig = field(default_factory=ObserverConfig)
-    leg_observer: LegObserverConfig = field(default_factory=LegObserverConfig)
+    observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
+    com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))
+    leg_observer: LegObserverConfig = field(default_factory=lambda: LegObserverConfig(formulation="exact"))
 
 
 @dataclass
@@ -128,7 +137,7 @@ class BipedController:
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
             self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg)
         elif mode == "com":
-            self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.observer)
+            self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
