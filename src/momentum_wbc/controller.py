@@ -210,7 +210,9 @@ class BipedController:
             if np.all(np.abs(err) <= cfg.velocity_integral_window):
                 self._velocity_integral += err
             lim = cfg.velocity_correction_limit
-            self.velocity_correction = np.clip(cfg.velocity_integral_gain * self._velocity_integral, -lim, lim)
+            self.velocity_correction = np.clip(
+                cfg.velocity_integral_gain * self._velocity_integral, -lim, lim
+            )
             self._velocity_integral = self.velocity_correction / cfg.velocity_integral_gain
         self._td_com = robot.com[:2].copy()
         self._td_time = t
@@ -264,7 +266,11 @@ class BipedController:
             if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
                 # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
                 # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
-                cmd_plan = (cmd[0] + self.velocity_correction[0], cmd[1] + self.velocity_correction[1], cmd[2])
+                cmd_plan = (
+                    cmd[0] + self.velocity_correction[0],
+                    cmd[1] + self.velocity_correction[1],
+                    cmd[2],
+                )
                 plan = self.planner.plan(xi, g.stance_anchor[:2], g.heading, g.stance_side, t_in, cmd_plan)
                 self.last_plan = plan
                 g.T = float(plan.T)
@@ -307,7 +313,11 @@ class BipedController:
             # and that difference must not be read as a swing-leg disturbance.
             est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
             tau_st, tau_sw = est.tau_ext_stance, est.tau_ext_swing
-            obs_info = {"leg": est, "f_hat_ext": est.f_hat.sum(axis=0), "f_hat_swing": est.f_hat_sw.sum(axis=0)}
+            obs_info = {
+                "leg": est,
+                "f_hat_ext": est.f_hat.sum(axis=0),
+                "f_hat_swing": est.f_hat_sw.sum(axis=0),
+            }
         elif self.com_observer is not None:
             w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
             tau_st = np.zeros(robot.nv)

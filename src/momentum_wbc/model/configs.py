@@ -56,9 +56,15 @@ def talos_config() -> RobotConfig:
     root = example_robot_data_dir() / "talos_data"
     legs = [f"leg_{side}_{k}_joint" for side in ("left", "right") for k in range(1, 7)]
     half_sitting = [0.0, 0.0, -0.411354, 0.859395, -0.448041, -0.001708]
-    arms = {"arm_left_1_joint": 0.25847, "arm_left_2_joint": 0.173046, "arm_left_4_joint": -0.525366,
-            "arm_right_1_joint": -0.25847, "arm_right_2_joint": -0.173046, "arm_right_4_joint": -0.525366,
-            "torso_2_joint": 0.006761}
+    arms = {
+        "arm_left_1_joint": 0.25847,
+        "arm_left_2_joint": 0.173046,
+        "arm_left_4_joint": -0.525366,
+        "arm_right_1_joint": -0.25847,
+        "arm_right_2_joint": -0.173046,
+        "arm_right_4_joint": -0.525366,
+        "torso_2_joint": 0.006761,
+    }
     return RobotConfig(
         name="talos",
         urdf_path=str(root / "robots" / "talos_reduced.urdf"),

@@ -151,15 +151,32 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     push_done = push is None
     push_t0 = None
     push_body = -1
-    push_foot = None
     torso_id = plant.base_body_id
     center = np.mean([cp.offset for cp in robot.config.contact_points if cp.foot == "right"], axis=0)
 
     cols = {
-        "t": (), "phase": (), "stance": (), "com": (3,), "com_ref": (3,), "vcom": (3,), "dcm": (2,),
-        "foot_r": (3,), "foot_l": (3,), "swing_ref": (3,), "swing_err": (), "push_force": (3,),
-        "push_on": (), "f_hat": (3,), "f_hat_swing": (3,), "tau": (robot.nj,), "qp_ok": (), "T": (), "target": (2,),
-        "tick_s": (), "base_rpy": (3,),
+        "t": (),
+        "phase": (),
+        "stance": (),
+        "com": (3,),
+        "com_ref": (3,),
+        "vcom": (3,),
+        "dcm": (2,),
+        "foot_r": (3,),
+        "foot_l": (3,),
+        "swing_ref": (3,),
+        "swing_err": (),
+        "push_force": (3,),
+        "push_on": (),
+        "f_hat": (3,),
+        "f_hat_swing": (3,),
+        "tau": (robot.nj,),
+        "qp_ok": (),
+        "T": (),
+        "target": (2,),
+        "tick_s": (),
+        "base_rpy": (3,),
+        "qpos": (plant.model.nq,),
     }
     log = {k: np.full((n_ticks, *s), np.nan) for k, s in cols.items()}
     fell = False
@@ -173,7 +190,11 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         contacts = plant.contacts()
         if t >= config.walk_start and not ctl.gait.walking:
             ctl.start_walking(t)
-        ramp = 0.0 if t < config.walk_start else min(1.0, (t - config.walk_start) / max(config.command_ramp, 1e-9))
+        ramp = (
+            0.0
+            if t < config.walk_start
+            else min(1.0, (t - config.walk_start) / max(config.command_ramp, 1e-9))
+        )
         cmd = tuple(ramp * c for c in config.command)
 
         # --- push schedule
@@ -182,15 +203,21 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                 if push.body == "torso":
                     push_active, push_t0, push_body = True, t, torso_id
                     plant.set_push(torso_id, np.asarray(push.force))
-                elif ctl.gait.walking and ctl.gait.stance_side == "left" and (
-                    push.phase_delay <= t - ctl.gait.step_start < push.phase_delay + 1.5 * ccfg.dt
+                elif (
+                    ctl.gait.walking
+                    and ctl.gait.stance_side == "left"
+                    and (push.phase_delay <= t - ctl.gait.step_start < push.phase_delay + 1.5 * ccfg.dt)
                 ):
-                    push_active, push_t0, push_foot = True, t, 0
+                    push_active, push_t0 = True, t
                     push_body = plant.foot_body_ids[0]
                     plant.set_push(push_body, np.asarray(push.force), point_local=center)
             elif push_active:
                 ended = t - push_t0 >= push.duration
-                if push.body == "swing_foot" and push.release_on_touchdown and ctl.gait.stance_side == "right":
+                if (
+                    push.body == "swing_foot"
+                    and push.release_on_touchdown
+                    and ctl.gait.stance_side == "right"
+                ):
                     ended = True
                 if ended:
                     plant.clear_push()
@@ -219,7 +246,12 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                 log["swing_err"][k] = float(np.linalg.norm(robot.foot_pos[sw] - ref))
         log["push_force"][k] = plant.applied_force
         log["push_on"][k] = float(push_active)
-        f_hat = info["observer"].get("f_hat_ext")
+        # The estimate compared with the applied force: the swing-foot estimate of the leg observer for a
+        # swing-foot push, else the total estimated external force (the CoM-wrench observer's force).
+        obs = info["observer"]
+        f_hat = obs.get("f_hat_swing") if (push is not None and push.body == "swing_foot") else None
+        if f_hat is None:
+            f_hat = obs.get("f_hat_ext")
         if f_hat is not None:
             log["f_hat"][k] = f_hat
         if "f_hat_swing" in info["observer"]:
@@ -230,6 +262,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         log["target"][k] = ctl.gait.target
         log["tick_s"][k] = tick
         log["base_rpy"][k] = _rpy(R)
+        log["qpos"][k] = plant.data.qpos
         if x_start is None and t >= config.walk_start:
             x_start = robot.com.copy()
         if robot.com[2] - robot.point_pos[:, 2].min() < 0.22 or _tilt(R) > 1.0:
@@ -273,8 +306,10 @@ def summarize(config, log, fell, fall_time, ctl, wall, x_start) -> dict:
         within = np.linalg.norm(err, axis=1) <= 0.2 * fmag
         idx = np.flatnonzero(~within)
         tp = t[push_on]
-        settle = float(tp[idx[-1]] - tp[0] + ctl.config.dt) if idx.size and idx[-1] < within.size - 1 else (
-            0.0 if not idx.size else None
+        settle = (
+            float(tp[idx[-1]] - tp[0] + ctl.config.dt)
+            if idx.size and idx[-1] < within.size - 1
+            else (0.0 if not idx.size else None)
         )
     ticks = log["tick_s"][np.isfinite(log["tick_s"])]
     return {

@@ -195,8 +195,10 @@ class WeightedWBC:
         t_st = zeros if tau_ext_stance is None else as_vector(tau_ext_stance, "tau_ext_stance", nv)
         t_sw = zeros if tau_ext_swing is None else as_vector(tau_ext_swing, "tau_ext_swing", nv)
         if cfg.swing_compensation not in ("projected", "inverse_dynamics", "both"):
-            raise InputError(f"config.swing_compensation={cfg.swing_compensation!r} is not one of "
-                             "'projected', 'inverse_dynamics', 'both'")
+            raise InputError(
+                f"config.swing_compensation={cfg.swing_compensation!r} is not one of "
+                "'projected', 'inverse_dynamics', 'both'"
+            )
         t_ext = t_st.copy() if cfg.stance_estimate_in_dynamics else np.zeros(nv)
         if cfg.swing_compensation != "projected":
             t_ext += t_sw
@@ -319,7 +321,8 @@ class WeightedWBC:
 
     def feedforward_torque(self, nu_dot: np.ndarray, forces: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
         """Eq 40: ``tau_ff = M_q qdd + (C nu)_q - J_st,j^T f - J_ext,j^T f_ext`` (joint rows), plus the plant's
-        known viscous joint damping."""
+        known viscous joint damping.
+        """
         robot = self.robot
         Mj = robot.M_c[6:]
         if self.config.decoupled_dynamics:
@@ -332,7 +335,8 @@ class WeightedWBC:
 
     def fallback_torque(self) -> np.ndarray:
         """Gravity compensation in Pinocchio coordinates (no contact model): bounded, used only before any
-        successful QP solve."""
+        successful QP solve.
+        """
         return self.robot.gravity[6:].copy()
 
     def __repr__(self) -> str:
