@@ -223,7 +223,8 @@ class BipedController:
 
         Args:
             t: time [s].
-            q, v: measured state (Pinocchio convention).
+            q: measured configuration (Pinocchio convention, xyzw quaternion).
+            v: measured velocity (Pinocchio convention, base twist in the base frame).
             contacts: boolean per contact point (foot switches).
             command: ``(vx, vy, yaw_rate)`` in the heading frame [m/s, m/s, rad/s]; walking starts when
                 :meth:`start_walking` was called.

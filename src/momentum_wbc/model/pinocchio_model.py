@@ -1,4 +1,4 @@
-"""Pinocchio implementation of :class:`~momentum_wbc.model.base.RobotModel`.
+r"""Pinocchio implementation of :class:`~momentum_wbc.model.base.RobotModel`.
 
 One :meth:`PinocchioRobot.update` per control tick computes every rigid-body quantity the observer, the planner
 and the WBC need, each once:

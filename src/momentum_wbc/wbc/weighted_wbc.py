@@ -1,4 +1,4 @@
-"""Disturbance-compensated weighted whole-body control QP (paper section 3.2, eqs 25-41).
+r"""Disturbance-compensated weighted whole-body control QP (paper section 3.2, eqs 25-41).
 
 Decision variables (eq 39), in CoM coordinates (eq 3):
 
@@ -138,7 +138,7 @@ class WeightedWBC:
         return w
 
     def orientation_acceleration(self, ref: CoMReference) -> np.ndarray:
-        """Desired base angular acceleration (world axes): ``kp log(R_ref R^T) + kd (omega_ref - omega) + domega_ref``."""
+        """Desired base angular acceleration, world axes: ``kp log(R_ref R^T) + kd (w_ref - w) + dw_ref``."""
         robot, cfg = self.robot, self.config
         err = pin.log3(ref.rot @ robot.R_base.T)
         return cfg.kp_orientation * err + cfg.kd_orientation * (ref.omega - robot.nu[3:6]) + ref.domega
@@ -320,8 +320,9 @@ class WeightedWBC:
         )
 
     def feedforward_torque(self, nu_dot: np.ndarray, forces: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
-        """Eq 40: ``tau_ff = M_q qdd + (C nu)_q - J_st,j^T f - J_ext,j^T f_ext`` (joint rows), plus the plant's
-        known viscous joint damping.
+        """Eq 40: ``tau_ff = M_q qdd + (C nu)_q - J_st,j^T f - J_ext,j^T f_ext`` (joint rows).
+
+        The plant's known viscous joint damping is added.
         """
         robot = self.robot
         Mj = robot.M_c[6:]
@@ -334,8 +335,9 @@ class WeightedWBC:
         return tau + robot.damping * robot.v[6:]
 
     def fallback_torque(self) -> np.ndarray:
-        """Gravity compensation in Pinocchio coordinates (no contact model): bounded, used only before any
-        successful QP solve.
+        """Gravity compensation in Pinocchio coordinates (no contact model).
+
+        Bounded; used only before the first successful QP solve.
         """
         return self.robot.gravity[6:].copy()
 
