@@ -443,8 +443,7 @@ def _run_order_study(out: Path) -> int:
         )
     order = importlib.import_module("momentum_wbc.sim.order")
     result = order.run_order_study(out)
-    if result is not None:
-        print(result if isinstance(result, str) else _jsonish(result))
+    print(order.format_table(result))
     print(f"wrote {out}")
     return EXIT_OK
 
