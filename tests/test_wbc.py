@@ -1,0 +1,184 @@
+"""Weighted WBC QP (eqs 25-41) against its constraints, the full dynamics and other QP backends."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import qpsolvers
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import momentum_wbc
+from momentum_wbc.wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
+
+
+@pytest.fixture(scope="module")
+def bruce():
+    return momentum_wbc.load_robot("bruce")
+
+
+def _state(robot, seed):
+    rng = np.random.default_rng(seed)
+    q = robot.stand_configuration()
+    q[7:] += rng.normal(scale=0.1, size=robot.nj)
+    v = rng.normal(scale=0.3, size=robot.nv)
+    robot.update(q, v)
+    return q, v
+
+
+def _refs(robot, rng):
+    pr = robot.point_pos + rng.normal(scale=0.01, size=robot.point_pos.shape)
+    return CoMReference(pos=robot.com + rng.normal(scale=0.01, size=3)), (pr, np.zeros_like(pr), np.zeros_like(pr))
+
+
+def _check_solution(robot, wbc, sol, stance, tau_ext_dyn):
+    cfg = wbc.config
+    # eq 37: first six rows of the CoM-coordinate dynamics
+    Jf = robot.point_jac_c[:, :, :6].transpose(2, 0, 1).reshape(6, -1)
+    lhs = robot.M_c[:6] @ sol.nu_dot + robot.h_c[:6] - Jf @ sol.forces.reshape(-1) - tau_ext_dyn[:6]
+    assert np.abs(lhs).max() < 1e-6 * max(1.0, np.abs(robot.h_c[:6]).max())
+    # eq 38: friction pyramid and normal bounds; swing points carry no force
+    f = sol.forces
+    tol = 1e-6
+    for k in range(robot.n_points):
+        if stance[k]:
+            assert cfg.fz_min - tol <= f[k, 2] <= cfg.fz_max + tol
+            assert abs(f[k, 0]) <= cfg.mu * f[k, 2] + tol and abs(f[k, 1]) <= cfg.mu * f[k, 2] + tol
+        else:
+            assert np.abs(f[k]).max() <= tol
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), single=st.booleans())
+def test_solution_satisfies_eq37_and_pyramids(bruce, seed, single):
+    _state(bruce, seed)
+    wbc = WeightedWBC(bruce)
+    rng = np.random.default_rng(seed)
+    stance = bruce.point_foot == 1 if single else np.ones(bruce.n_points, bool)
+    ref, swing = _refs(bruce, rng)
+    sol = wbc.solve(stance, ref, swing)
+    assert sol.found and np.all(np.isfinite(sol.tau_ff))
+    _check_solution(bruce, wbc, sol, stance, np.zeros(bruce.nv))
+    lim = TorqueLimiter(bruce.torque_limits, bruce.coupled_torque_limits)
+    tau = lim(sol.tau_ff * 5.0)
+    assert np.all(np.abs(tau) <= bruce.torque_limits + 1e-9)
+    G, h = bruce.coupled_torque_limits
+    assert np.all(G @ tau <= h + 1e-6)
+
+
+@pytest.mark.parametrize("solver", [s for s in ("daqp", "proxqp", "osqp") if s in qpsolvers.available_solvers])
+def test_each_backend_satisfies_constraints(bruce, solver):
+    _state(bruce, 3)
+    wbc = WeightedWBC(bruce, WBCConfig(solver=solver))
+    stance = bruce.point_foot == 1
+    ref, swing = _refs(bruce, np.random.default_rng(3))
+    sol = wbc.solve(stance, ref, swing)
+    assert sol.found
+    _check_solution(bruce, wbc, sol, stance, np.zeros(bruce.nv))
+
+
+def test_backends_agree(bruce):
+    solvers = [s for s in ("daqp", "proxqp", "osqp") if s in qpsolvers.available_solvers]
+    if len(solvers) < 2:
+        pytest.skip("need two QP backends")
+    for seed in range(3):
+        _state(bruce, 10 + seed)
+        ref, swing = _refs(bruce, np.random.default_rng(seed))
+        xs = []
+        for s in solvers:
+            wbc = WeightedWBC(bruce, WBCConfig(solver=s))
+            sol = wbc.solve(bruce.point_foot == 0, ref, swing)
+            xs.append(np.concatenate([sol.nu_dot, sol.forces.reshape(-1)]))
+        for x in xs[1:]:
+            assert np.abs(x - xs[0]).max() < 1e-5 * max(1.0, np.abs(xs[0]).max())
+
+
+def _constrained_swing_acc(robot, stance, tau_j, f_ext, J_pin, rows, v):
+    """Swing-row accelerations of the true dynamics with rigid stance contacts, a torque and an external force."""
+    Jc, dc = robot.contact_jacobian(stance, com_coordinates=False)
+    n, k = robot.nv, Jc.shape[0]
+    K = np.zeros((n + k, n + k))
+    K[:n, :n] = robot.M
+    K[:n, n:] = -Jc.T
+    K[n:, :n] = Jc
+    gen = np.concatenate([np.zeros(6), tau_j - robot.damping * v[6:]]) - robot.nle + J_pin.T @ f_ext
+    a = np.linalg.lstsq(K, np.concatenate([gen, -dc]), rcond=None)[0][:n]
+    nu_dot = robot.T @ a + robot.Tdot @ v
+    idx = robot.foot_point_index[0]
+    return np.array([robot.point_jac_c[idx[p]][ax] @ nu_dot + robot.point_drift_c[idx[p]][ax] for p, ax in rows])
+
+
+@pytest.mark.parametrize("mode", ["projected", "inverse_dynamics"])
+def test_swing_compensation_cancels_a_known_force(bruce, mode):
+    """Eqs 32-33: with f_sw given as the estimate, the true swing-foot acceleration is what it is without f_sw."""
+    q = bruce.stand_configuration()
+    q[7 + bruce.joint_index("hip_pitch_r")] += 0.3
+    q[7 + bruce.joint_index("knee_pitch_r")] -= 0.5
+    v = np.random.default_rng(0).normal(scale=0.2, size=bruce.nv)
+    bruce.update(q, v)
+    stance = bruce.point_foot == 1
+    idx = bruce.foot_point_index[0]
+    J_c = bruce.point_jac_c[idx].mean(axis=0)
+    J_pin = bruce.point_jac[idx].mean(axis=0)
+    pr = bruce.point_pos.copy()
+    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
+    ref = CoMReference(pos=bruce.com.copy())
+    f_sw = np.array([5.0, -2.0, 3.0])
+    rows = WBCConfig().swing_rows
+    sol0 = WeightedWBC(bruce).solve(stance, ref, swing)
+    a_ref = _constrained_swing_acc(bruce, stance, sol0.tau_ff, np.zeros(3), J_pin, rows, v)
+    a_unc = _constrained_swing_acc(bruce, stance, sol0.tau_ff, f_sw, J_pin, rows, v)
+    sol = WeightedWBC(bruce, WBCConfig(swing_compensation=mode)).solve(stance, ref, swing, tau_ext_swing=J_c.T @ f_sw)
+    a_comp = _constrained_swing_acc(bruce, stance, sol.tau_ff, f_sw, J_pin, rows, v)
+    # the force alone moves the swing foot by tens of m/s^2; compensated, the residual is the QP's trade-off
+    assert np.linalg.norm(a_unc - a_ref) > 10.0
+    assert np.linalg.norm(a_comp - a_ref) < 0.05 * np.linalg.norm(a_unc - a_ref)
+    # the equations as printed ("both") count the force twice: it overshoots by about as much
+    sol2 = WeightedWBC(bruce, WBCConfig(swing_compensation="both")).solve(stance, ref, swing, tau_ext_swing=J_c.T @ f_sw)
+    a_both = _constrained_swing_acc(bruce, stance, sol2.tau_ff, f_sw, J_pin, rows, v)
+    assert np.linalg.norm(a_both - a_ref) > 0.5 * np.linalg.norm(a_unc - a_ref)
+
+
+def test_forced_failure_falls_back_and_counts(bruce):
+    _state(bruce, 5)
+    wbc = WeightedWBC(bruce, WBCConfig(fz_min=200.0, fz_max=100.0))  # infeasible normal bounds
+    ref, swing = _refs(bruce, np.random.default_rng(5))
+    sol = wbc.solve(np.ones(bruce.n_points, bool), ref, swing)
+    assert not sol.found and sol.used_fallback
+    assert wbc.n_failures == 1
+    assert np.all(np.isfinite(sol.tau_ff)) and np.abs(sol.tau_ff).max() < 50
+    # with a previous solution, the fallback reuses it
+    good = WeightedWBC(bruce)
+    good.solve(np.ones(bruce.n_points, bool), ref, swing)
+    good.config.fz_min, good.config.fz_max = 200.0, 100.0
+    sol = good.solve(np.ones(bruce.n_points, bool), ref, swing)
+    assert sol.used_fallback and np.all(np.isfinite(sol.tau_ff)) and good.n_failures == 1
+
+
+def test_bad_input_raises(bruce):
+    _state(bruce, 1)
+    wbc = WeightedWBC(bruce)
+    ref = CoMReference(pos=bruce.com.copy())
+    with pytest.raises(ValueError, match="stance_mask"):
+        wbc.solve(np.ones(3, bool), ref)
+    with pytest.raises(ValueError, match="tau_ext_swing"):
+        wbc.solve(np.ones(4, bool), ref, tau_ext_swing=np.full(bruce.nv, np.nan))
+    with pytest.raises(ValueError, match="swing_compensation"):
+        WeightedWBC(bruce, WBCConfig(swing_compensation="nope")).solve(np.ones(4, bool), ref)
+
+
+def test_torque_limiter_projects_into_coupled_limits(bruce):
+    lim = TorqueLimiter(bruce.torque_limits, bruce.coupled_torque_limits)
+    G, h = bruce.coupled_torque_limits
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        tau = lim(rng.normal(scale=15.0, size=bruce.nj))
+        assert np.all(np.abs(tau) <= bruce.torque_limits + 1e-9) and np.all(G @ tau <= h + 1e-6)
+    inside = np.zeros(bruce.nj)
+    np.testing.assert_array_equal(lim(inside), inside)
+    assert np.all(np.isfinite(lim(np.full(bruce.nj, np.nan))))
+
+
+def test_fallback_torque_is_gravity(bruce):
+    q, v = _state(bruce, 2)
+    g = pin.computeGeneralizedGravity(bruce.model, bruce.model.createData(), q)
+    np.testing.assert_allclose(WeightedWBC(bruce).fallback_torque(), g[6:], atol=1e-12)
