@@ -1,0 +1,74 @@
+"""BipedController: simulator-free API, bad input, and BRUCE standing and walking in MuJoCo."""
+
+import numpy as np
+import pytest
+
+import momentum_wbc
+from momentum_wbc.controller import BipedController
+from momentum_wbc.sim.plant import MujocoPlant
+
+
+@pytest.fixture(scope="module")
+def bruce():
+    return momentum_wbc.load_robot("bruce")
+
+
+def test_unknown_mode_raises(bruce):
+    with pytest.raises(ValueError, match="mode"):
+        BipedController(bruce, mode="magic")
+
+
+def test_step_rejects_bad_input(bruce):
+    ctl = BipedController(bruce, mode="standard")
+    q = bruce.stand_configuration()
+    v = np.zeros(bruce.nv)
+    with pytest.raises(ValueError, match="contacts"):
+        ctl.step(0.0, q, v, np.ones(3, bool))
+    with pytest.raises(ValueError, match="command"):
+        ctl.step(0.0, q, v, np.ones(4, bool), command=(0.1, 0.0))
+    with pytest.raises(ValueError, match="q"):
+        ctl.step(0.0, q[:-1], v, np.ones(4, bool))
+
+
+def test_step_outputs_are_finite_and_limited(bruce):
+    for mode in ("standard", "com", "proposed"):
+        ctl = BipedController(bruce, mode=mode)
+        tau, q_des, qd_des, info = ctl.step(0.0, bruce.stand_configuration(), np.zeros(bruce.nv), np.ones(4, bool))
+        assert tau.shape == (bruce.nj,) and np.all(np.isfinite(tau))
+        assert np.all(np.abs(tau) <= bruce.torque_limits + 1e-9)
+        assert set(info["timing"]) == {"model", "planner", "observer", "wbc_total", "qp_solve", "total"}
+
+
+def _run(bruce, mode, seconds, walk_at=None, command=(0.0, 0.0, 0.0)):
+    plant = MujocoPlant(bruce)
+    plant.reset(bruce.stand_configuration())
+    ctl = BipedController(bruce, mode=mode)
+    coms = []
+    for k in range(int(seconds / ctl.config.dt)):
+        t = plant.time
+        if walk_at is not None and t >= walk_at:
+            ctl.start_walking(t)
+        q, v = plant.state()
+        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), command)
+        plant.step(tau, 2)
+        coms.append(bruce.com.copy())
+    return np.array(coms), ctl, plant
+
+
+def test_standing_holds_com_within_5mm(bruce):
+    """Issue 5: BRUCE standing under the controller holds its CoM within 5 mm for 5 s (after 1 s to settle)."""
+    coms, ctl, plant = _run(bruce, "proposed", 6.0)
+    window = coms[int(1.0 / ctl.config.dt) :]
+    ref = ctl._stand_center[:2]
+    dev = np.linalg.norm(window[:, :2] - ref, axis=1).max()
+    print(f"standing: max horizontal CoM deviation {dev * 1000:.2f} mm, z range {np.ptp(window[:, 2]) * 1000:.2f} mm")
+    assert dev < 0.005
+    assert np.ptp(window[:, 2]) < 0.005
+    assert not plant.has_warnings() and ctl.qp_failures == 0
+
+
+@pytest.mark.parametrize("mode", ["standard", "proposed"])
+def test_walks_in_place_without_falling(bruce, mode):
+    coms, ctl, _ = _run(bruce, mode, 2.5, walk_at=0.3)
+    assert coms[:, 2].min() > 0.33  # CoM height stays near 0.365 m
+    assert ctl.gait.step_index >= 8
