@@ -49,6 +49,8 @@ class ControllerConfig:
             duration (earlier contacts are the lift-off scuffing the ground).
         touchdown_timeout: a step ends at ``T + touchdown_timeout`` without contact [s].
         replan_stop: stop re-planning this long before the planned touchdown [s] (BRUCE: 0.05).
+        compensate_stance: mode ``"proposed"`` passes the stance-leg estimate to the CoM task (eq 27); False
+            keeps only the swing-leg compensation (an ablation of the paper's method).
         standing_kp, standing_kd: horizontal CoM PD in double support [N/m], [N s/m].
         velocity_integral_gain: per-step integral gain of the commanded velocity against the measured mean
             CoM velocity of each step (heading frame); the planner receives the corrected command. Not in
@@ -85,6 +87,7 @@ class ControllerConfig:
     velocity_integral_gain: float = 0.1
     velocity_integral_window: float = 0.25
     velocity_correction_limit: float = 0.3
+    compensate_stance: bool = True
     standing_kp: float = 100.0
     standing_kd: float = 50.0
     wbc: WBCConfig = field(default_factory=WBCConfig)
@@ -313,7 +316,8 @@ class BipedController:
             # lift-off the ground force decays over a few ms while the WBC's force on that foot is already 0,
             # and that difference must not be read as a swing-leg disturbance.
             est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
-            tau_st, tau_sw = est.tau_ext_stance, est.tau_ext_swing
+            tau_st = est.tau_ext_stance if cfg.compensate_stance else None
+            tau_sw = est.tau_ext_swing
             obs_info = {
                 "leg": est,
                 "f_hat_ext": est.f_hat.sum(axis=0),
