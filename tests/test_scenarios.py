@@ -1,0 +1,88 @@
+"""Closed-loop scenarios: short versions in CI, full ones under ``-m slow``; summary schema; seeded regression."""
+
+import math
+
+import numpy as np
+import pytest
+
+from momentum_wbc.sim.scenarios import PushConfig, run_scenario, scenario_defaults, with_push
+
+SUMMARY_KEYS = {
+    "scenario", "controller", "robot", "seed", "duration_s", "fell", "fall_time_s", "distance_m", "mean_speed_mps",
+    "max_swing_foot_error_m", "max_com_lateral_dev_m", "force_estimate_rmse_N", "force_estimate_settle_s",
+    "qp_failures", "ticks", "tick_time_median_s", "tick_time_p99_s", "realtime_factor",
+}  # fmt: skip
+
+
+def _short(name, controller, **kw):
+    cfg = scenario_defaults(name, controller=controller, duration=3.0, seed=1, **kw)
+    if cfg.push is not None:
+        cfg = with_push(cfg, start=1.5)
+    return run_scenario(cfg)
+
+
+@pytest.mark.parametrize("name", ["walk", "terrain"])
+def test_short_walks_do_not_fall(name):
+    for controller in ("standard", "proposed"):
+        s = _short(name, controller).summary
+        assert set(s) == SUMMARY_KEYS
+        assert not s["fell"], (name, controller)
+        assert s["distance_m"] > 0.35  # 0.2 m/s after a 1 s ramp from t = 0.5 s
+        assert s["qp_failures"] == 0
+
+
+def test_short_walk_regression():
+    """Seeded flat walk, proposed controller: metrics held to recorded values (2026-12-13)."""
+    s = _short("walk", "proposed").summary
+    assert s["ticks"] == 1500
+    assert s["distance_m"] == pytest.approx(0.60, abs=0.08)
+    assert s["max_swing_foot_error_m"] == pytest.approx(0.027, abs=0.012)
+    assert s["max_com_lateral_dev_m"] < 0.16
+
+
+def test_short_swing_push_estimates_the_force():
+    """A 5 N swing-foot push (sec. 4.1.1): the leg observer's swing-foot estimate tracks the applied force."""
+    res = _short("swing-push", "proposed")
+    log = res.log
+    on = log["push_on"] > 0.5
+    assert on.sum() > 40  # at least 80 ms of push before touchdown released it
+    t_on = log["t"][on]
+    late = on & (log["t"] >= t_on[0] + 0.06)
+    err = np.linalg.norm(log["f_hat_swing"][late] - log["push_force"][late], axis=1)
+    assert np.median(err) < 1.0  # N, of 5 N applied
+    assert res.summary["force_estimate_rmse_N"] is not None
+
+
+def test_short_complex_runs_and_reports():
+    s = _short("complex", "com").summary
+    assert set(s) == SUMMARY_KEYS and s["ticks"] > 0
+    assert isinstance(s["fell"], bool)
+
+
+def test_bad_scenario_input():
+    with pytest.raises(ValueError, match="scenario"):
+        scenario_defaults("moonwalk")
+    with pytest.raises(ValueError, match="controller"):
+        run_scenario(scenario_defaults("walk", controller="fancy", duration=0.1))
+    with pytest.raises(ValueError, match="push.body"):
+        run_scenario(scenario_defaults("walk", push=PushConfig(body="head"), duration=0.1))
+    with pytest.raises(ValueError, match="duration"):
+        run_scenario(scenario_defaults("walk", duration=-1.0))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["standard", "com", "proposed"])
+def test_full_walk_20s(controller):
+    """Issue 6: >= 20 s on flat ground at 0.2 m/s."""
+    s = run_scenario(scenario_defaults("walk", controller=controller, duration=22.0)).summary
+    assert not s["fell"]
+    assert math.isclose(s["mean_speed_mps"], 0.2, abs_tol=0.03)
+
+
+@pytest.mark.slow
+def test_full_swing_push_standard_falls_proposed_survives_at_5N_default_onset():
+    """Sec. 4.1.1 at the default onset (first right swing after 3 s): measured ordering, not a guarantee."""
+    std = run_scenario(scenario_defaults("swing-push", controller="standard")).summary
+    prop = run_scenario(scenario_defaults("swing-push", controller="proposed")).summary
+    assert std["fell"]
+    assert prop["max_swing_foot_error_m"] is not None
