@@ -6,10 +6,11 @@ MPC, and a disturbance-compensated weighted whole-body-control QP, on a pluggabl
 
 import logging
 
+from .controller import BipedController, ControllerConfig
 from .model import RobotConfig, RobotModel, load_robot
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __version__ = "0.1.0"
 
-__all__ = ["RobotConfig", "RobotModel", "__version__", "load_robot"]
+__all__ = ["BipedController", "ControllerConfig", "RobotConfig", "RobotModel", "__version__", "load_robot"]
