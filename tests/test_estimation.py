@@ -370,7 +370,7 @@ def test_synthetic_trace_converges_from_wrong_initial_state():
 
 def test_contact_needs_gait_and_switches(bruce):
     kin = ScriptedKinematics()
-    est = StateEstimator(kin)
+    est = StateEstimator(kin, StateEstimatorConfig(contact_debounce=0.0))
     q0 = np.zeros(8)
     q0[6] = 1.0
     est.reset(q0)
@@ -380,17 +380,54 @@ def test_contact_needs_gait_and_switches(bruce):
     assert est.contact.tolist() == [True, False]  # left scheduled but no switch pressed
     est.update(SensorReading(imu, enc, np.array([True, True, True, True])), [False, True])
     assert est.contact.tolist() == [False, True]  # right pressed but scheduled as swing
-    est_sw = StateEstimator(kin, StateEstimatorConfig(use_gait=False))
+    est_sw = StateEstimator(kin, StateEstimatorConfig(use_gait=False, contact_debounce=0.0))
     est_sw.reset(q0)
     est_sw.update(SensorReading(imu, enc, np.array([False, True, False, False])))
     assert est_sw.contact.tolist() == [True, False]
+
+
+def test_contact_debounce_and_bounce():
+    """A foot counts after 10 ms of pressed switches; a bounce (switches off for a tick) starts it again."""
+    kin = ScriptedKinematics()
+    est = StateEstimator(kin, StateEstimatorConfig(contact_debounce=0.01))
+    q0 = np.zeros(8)
+    q0[6] = 1.0
+    est.reset(q0)
+    imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+    enc = EncoderReading(np.zeros(1), np.zeros(1))
+    pressed = SensorReading(imu, enc, np.array([False, True, False, False]))
+    released = SensorReading(imu, enc, np.zeros(4, bool))
+    seen = [bool(est.update(pressed, [True, False]) and est.contact[0]) for _ in range(6)]
+    assert seen == [False, False, False, False, True, True]
+    est.update(released, [True, False])
+    assert not est.contact[0]
+    est.update(pressed, [True, False])
+    assert not est.contact[0]
+
+
+def test_velocity_gate_drops_a_moving_foot():
+    """A stance foot whose kinematic velocity disagrees by 1 m/s is not fused; a consistent one is."""
+    kf = BaseKalmanFilter(BaseKalmanFilterConfig(velocity_gate=16.3))
+    kf.reset(position=[0.0, 0.0, 0.4])
+    rel = np.array([[0.0, -0.07, -0.4], [0.0, 0.07, -0.4]])
+    for _ in range(100):
+        kf.predict(np.eye(3), np.array([0.0, 0.0, G]), 0.002)
+        kf.correct(np.array([True, True]), rel, np.zeros((2, 3)))
+    kf.predict(np.eye(3), np.array([0.0, 0.0, G]), 0.002)
+    kf.correct(np.array([True, True]), rel, np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    assert kf.velocity_rejected == (False, True)
+    np.testing.assert_allclose(kf.velocity, 0.0, atol=1e-3)
+    ungated = BaseKalmanFilter(BaseKalmanFilterConfig(velocity_gate=None))
+    ungated.x, ungated.P, ungated.in_contact = kf.x.copy(), kf.P.copy(), kf.in_contact.copy()
+    ungated.correct(np.array([True, True]), rel, np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    assert ungated.velocity[0] > 0.1
 
 
 def test_changed_pressed_points_shift_the_contact_state():
     """Heel lifts during stance: the measured point moves to the toe, the filter's contact point with it."""
     kin = ScriptedKinematics()
     kin.r[:] = [[0.05, -0.07, -0.42], [-0.035, -0.07, -0.42], [0.05, 0.07, -0.42], [-0.035, 0.07, -0.42]]
-    est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0))
+    est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0, contact_debounce=0.0))
     q0 = np.zeros(8)
     q0[2], q0[6] = 0.42, 1.0
     est.reset(q0)
@@ -480,6 +517,12 @@ def simulate(duration, mode="standard", feed="truth", noise=None, est_config=Non
             push_state = "done"
         tw = time.perf_counter()
         q_c, v_c = (q_true, v_true) if feed == "truth" else (q_est, v_est)
+        if feed == "lagged":  # diagnostic: true base, joints from the (1 ms old) sensors
+            q_c, v_c = q_true.copy(), v_true.copy()
+            q_c[7:], v_c[6:] = reading.encoders.position, reading.encoders.velocity
+        if feed == "est_base_true_joints":  # diagnostic
+            q_c, v_c = q_est.copy(), v_est.copy()
+            q_c[7:], v_c[6:] = q_true[7:], v_true[6:]
         tau, *_ = ctl.step(t, q_c, v_c, plant.contacts(), cmd)
         log["tick_s"].append(time.perf_counter() - tw)
         plant.step(tau, n_sub)

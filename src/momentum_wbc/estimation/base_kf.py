@@ -47,9 +47,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
+
+
+def _solve_spd(S: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, int]:
+    """``S^-1 B`` for a symmetric positive-definite ``S`` (LAPACK ``dposv``: Cholesky, no checks)."""
+    _, X, info = dposv(S, B)
+    return X, info
 
 #: State slices.
 P_IDX = slice(0, 3)
@@ -76,6 +83,8 @@ class BaseKalmanFilterConfig:
         kinematics_position_noise: std of ``z_p`` per axis [m] (encoders, model, orientation error x leg).
         kinematics_velocity_noise: std of ``z_v`` per axis [m/s] (encoder rates via the leg Jacobian, gyro).
         initial_position_std, initial_velocity_std, initial_bias_std: initial state stds [m], [m/s], [m/s^2].
+        velocity_gate: chi-square threshold (3 degrees of freedom) on a foot's velocity innovation, or None
+            for no gate; 16.3 is the 99.9 % quantile.
         gravity: ``g`` [m/s^2].
     """
 
@@ -87,6 +96,7 @@ class BaseKalmanFilterConfig:
     initial_position_std: float = 1e-3
     initial_velocity_std: float = 0.05
     initial_bias_std: float = 0.2
+    velocity_gate: float | None = 16.3
     gravity: float = 9.81
 
     def __post_init__(self):
@@ -96,6 +106,8 @@ class BaseKalmanFilterConfig:
             "gravity",
         ):
             check_positive(getattr(self, name), name)
+        if self.velocity_gate is not None:
+            check_positive(self.velocity_gate, "velocity_gate")
 
 
 class BaseKalmanFilter:
@@ -116,10 +128,12 @@ class BaseKalmanFilter:
         self.P = np.eye(N_STATES)
         self.in_contact = np.zeros(N_FEET, dtype=bool)
         self._F = np.eye(N_STATES)
-        self._Q = np.zeros((N_STATES, N_STATES))
-        self._dt_q = None
+        self._q_cache: dict = {}
         self._g = np.array([0.0, 0.0, -self.config.gravity])
         self._var_p_eye = self.config.kinematics_position_noise**2 * np.eye(3)
+        self._var_v_eye = self.config.kinematics_velocity_noise**2 * np.eye(3)
+        #: per foot, whether the last correction dropped its velocity row at the gate.
+        self.velocity_rejected = (False, False)
         self._models: dict = {}
         self._z = np.zeros(4 * 3 * N_FEET)
         self._eye3 = np.eye(3)
@@ -181,7 +195,10 @@ class BaseKalmanFilter:
 
     # ------------------------------------------------------------------ prediction
     def _process_noise(self, dt: float) -> np.ndarray:
-        if self._dt_q != dt:
+        """``Q`` for a step ``dt`` and the current stance feet (cached)."""
+        key = (dt, bool(self.in_contact[0]), bool(self.in_contact[1]))
+        Q = self._q_cache.get(key)
+        if Q is None:
             cfg = self.config
             Q = np.zeros((N_STATES, N_STATES))
             qa = cfg.accel_noise**2
@@ -190,10 +207,12 @@ class BaseKalmanFilter:
             Q[P_IDX, V_IDX] = Q[V_IDX, P_IDX] = qa * dt**2 / 2 * eye
             Q[V_IDX, V_IDX] = qa * dt * eye
             Q[B_IDX, B_IDX] = cfg.bias_noise**2 * dt * eye
-            self._Q = Q
-            self._qc = cfg.contact_noise**2 * dt
-            self._dt_q = dt
-        return self._Q
+            for foot in range(N_FEET):
+                if key[1 + foot]:
+                    cs = contact_slice(foot)
+                    Q[cs, cs] = cfg.contact_noise**2 * dt * eye
+            self._q_cache[key] = Q
+        return Q
 
     def predict(self, R: np.ndarray, accel, dt: float) -> None:
         """Propagate with the accelerometer (module docstring, prediction).
@@ -215,12 +234,6 @@ class BaseKalmanFilter:
         F[V_IDX, B_IDX] = -dt * R
         P = F @ self.P @ F.T
         P += self._process_noise(dt)
-        for foot in range(N_FEET):
-            if self.in_contact[foot]:
-                k = 9 + 3 * foot
-                P[k, k] += self._qc
-                P[k + 1, k + 1] += self._qc
-                P[k + 2, k + 2] += self._qc
         self.P = P
 
     # ------------------------------------------------------------------ correction
@@ -234,36 +247,52 @@ class BaseKalmanFilter:
         self.x[contact_slice(foot)] += delta
 
     def _measurement_model(self, key: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray, list]:
-        """``H``, the noise covariance and the ``(foot, kind)`` row layout of one contact pattern (cached)."""
+        """``H``, the noise covariance and the ``(foot, kind)`` row layout of one measurement set (cached).
+
+        ``key = (position used per foot..., velocity used per foot...)``.
+        """
         cached = self._models.get(key)
         if cached is not None:
             return cached
         cfg = self.config
-        contact, fresh = key[:N_FEET], key[N_FEET:]
+        use_pos, use_vel = key[:N_FEET], key[N_FEET:]
         rows: list[np.ndarray] = []
         var: list[float] = []
         layout: list[tuple[int, int]] = []  # (foot, 0 position | 1 velocity)
         for foot in range(N_FEET):
-            if not contact[foot]:
-                continue
-            if not fresh[foot]:
+            if use_pos[foot]:
                 H = np.zeros((3, N_STATES))
                 H[:, P_IDX] = -np.eye(3)
                 H[:, contact_slice(foot)] = np.eye(3)
                 rows.append(H)
                 var += [cfg.kinematics_position_noise**2] * 3
                 layout.append((foot, 0))
-            H = np.zeros((3, N_STATES))
-            H[:, V_IDX] = np.eye(3)
-            rows.append(H)
-            var += [cfg.kinematics_velocity_noise**2] * 3
-            layout.append((foot, 1))
+            if use_vel[foot]:
+                H = np.zeros((3, N_STATES))
+                H[:, V_IDX] = np.eye(3)
+                rows.append(H)
+                var += [cfg.kinematics_velocity_noise**2] * 3
+                layout.append((foot, 1))
         model = (np.vstack(rows) if rows else np.zeros((0, N_STATES)), np.diag(var), layout)
         self._models[key] = model
         return model
 
+    def _velocity_gate(self, vel_meas: np.ndarray) -> bool:
+        """Chi-square test of one foot's velocity innovation, ``y^T (P_vv + R_v)^{-1} y <= gate``."""
+        gate = self.config.velocity_gate
+        if gate is None:
+            return True
+        y = vel_meas - self.x[V_IDX]
+        S = self.P[V_IDX, V_IDX] + self._var_v_eye
+        d2 = float(y @ _solve_spd(S, y)[0])
+        return d2 <= gate
+
     def correct(self, contact, rel_pos, vel_meas) -> None:
         """Fuse the stance-leg kinematics (module docstring, correction and new contact).
+
+        A foot's velocity row is dropped for this tick when its innovation fails the chi-square gate
+        ``config.velocity_gate`` (a foot that bounces, rolls or slips is not a stationary contact); the gate
+        uses the predicted covariance, before any row of this tick is fused.
 
         Args:
             contact: per foot, True if the foot is a stance contact this tick (2).
@@ -273,6 +302,8 @@ class BaseKalmanFilter:
         x, P = self.x, self.P
         c0, c1 = bool(contact[0]), bool(contact[1])
         fresh = (c0 and not self.in_contact[0], c1 and not self.in_contact[1])
+        use_vel = (c0 and self._velocity_gate(vel_meas[0]), c1 and self._velocity_gate(vel_meas[1]))
+        self.velocity_rejected = (c0 and not use_vel[0], c1 and not use_vel[1])
         for foot in range(N_FEET):
             if fresh[foot]:
                 # new contact: c_i = p + z_p, covariance of that sum
@@ -282,7 +313,8 @@ class BaseKalmanFilter:
                 P[:, cs] = P[:, P_IDX]
                 P[cs, cs] += self._var_p_eye
         self.in_contact[0], self.in_contact[1] = c0, c1
-        H, Rn, layout = self._measurement_model((c0, c1, *fresh))
+        use_pos = (c0 and not fresh[0], c1 and not fresh[1])
+        H, Rn, layout = self._measurement_model((*use_pos, *use_vel))
         if not layout:
             return
         z = self._z[: 3 * len(layout)]
@@ -295,7 +327,10 @@ class BaseKalmanFilter:
         PHt = P @ H.T
         S = H @ PHt
         S += Rn
-        K = PHt @ np.linalg.inv(S)
+        Kt, info = _solve_spd(S, PHt.T)
+        if info != 0:
+            raise InputError(f"the innovation covariance is not positive definite (LAPACK dposv info={info})")
+        K = Kt.T
         x += K @ z
         P -= K @ PHt.T
         self.P = 0.5 * (P + P.T)

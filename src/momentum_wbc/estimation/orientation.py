@@ -130,7 +130,7 @@ class OrientationFilter:
         ])
         self.reset(quat, self.gyro_bias)
 
-    def update(self, gyro, accel, dt: float, accel_world=None) -> np.ndarray:
+    def update(self, gyro, accel, dt: float, accel_world=None, correct: bool = True) -> np.ndarray:
         """One filter step (the equations of the module docstring).
 
         Args:
@@ -140,6 +140,7 @@ class OrientationFilter:
             accel_world: an estimate of the base's linear acceleration, world frame [m/s^2] (3), e.g. from the
                 leg-kinematics velocity; if given, the gravity reference is ``a_m - R^T accel_world`` instead
                 of ``a_m`` (the correction then no longer mistakes walking accelerations for tilt).
+            correct: False integrates the gyro alone (no gravity correction, no bias update).
 
         Returns:
             The rotation matrix ``R`` (base to world), also in :attr:`R`.
@@ -155,17 +156,19 @@ class OrientationFilter:
         ax, ay, az = a.tolist()
         an = math.sqrt(ax * ax + ay * ay + az * az)
         ex = ey = ez = 0.0
-        self.corrected = abs(an - cfg.gravity) < cfg.accel_gate
+        self.corrected = correct and abs(an - cfg.gravity) < cfg.accel_gate
         if self.corrected:
             ax, ay, az = ax / an, ay / an, az / an
             ux, uy, uz = R[2].tolist()  # R^T e_z
             ex, ey, ez = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
             if cfg.ki > 0.0:
-                b = self.gyro_bias
-                b[0] -= cfg.ki * ex * dt
-                b[1] -= cfg.ki * ey * dt
-                b[2] -= cfg.ki * ez * dt
-                np.clip(b, -cfg.max_bias, cfg.max_bias, out=b)
+                lim, k = cfg.max_bias, cfg.ki * dt
+                bx, by, bz = self.gyro_bias.tolist()
+                self.gyro_bias = np.array([
+                    min(lim, max(-lim, bx - k * ex)),
+                    min(lim, max(-lim, by - k * ey)),
+                    min(lim, max(-lim, bz - k * ez)),
+                ])
         omega = g - self.gyro_bias
         self.omega = omega
         wx, wy, wz = omega.tolist()

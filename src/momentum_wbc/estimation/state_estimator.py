@@ -8,10 +8,12 @@ Pinocchio state ``(q, v)`` the controller takes instead of simulator truth:
 2. :class:`BaseKalmanFilter` prediction with the accelerometer;
 3. :class:`LegKinematics`: ``r_i``, ``dr_i/dt`` of the contact points from the encoders and ``omega``;
 4. contact: a foot is a stance contact when the gait schedules it as stance **and** at least
-   ``min_switches`` of its switches are pressed; its measured point is the mean of its pressed points (all of
-   them if switches are not used). When that set changes during a stance, the filter's contact point moves by
-   the kinematic offset between the old and the new point (an exact shift, no information added);
-5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot.
+   ``min_switches`` of its switches have been pressed for ``contact_debounce``; its measured point is the
+   mean of its pressed points (all of them if switches are not used). When that set changes during a stance,
+   the filter's contact point moves by the kinematic offset between the old and the new point (an exact
+   shift, no information added);
+5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot (a velocity that fails
+   the filter's chi-square gate is dropped for the tick).
 
 Output: ``q = [p, quat(R), q_j]``, ``v = [R^T v, omega, qdot_j]`` (base twist in the base frame, as
 :meth:`PinocchioRobot.update` expects). Joint angles and rates are passed through from the encoders.
@@ -69,8 +71,17 @@ class StateEstimatorConfig:
             velocity change of the last tick), so that its gravity reference is ``a_m - R^T a`` rather than
             ``a_m``: walking's horizontal accelerations, correlated with the base's sway, otherwise bias the
             tilt by about 0.01-0.02 rad on BRUCE (docs/estimation.md).
-        gyro_calibration_time: for this long after :meth:`StateEstimator.reset` the robot is assumed still
-            and the gyro bias is the running mean of the gyro [s] (0 disables it).
+        contact_debounce: with ``use_switches``, a foot becomes a contact only after its switches have been
+            pressed this long without a break [s]: the first milliseconds of a touchdown (heel strike, bounce)
+            are not a stationary contact (0 disables it).
+        gyro_calibration_time: for this long after :meth:`StateEstimator.reset` the robot is assumed still;
+            the gyro bias is then set to the mean of the gyro over that window [s] (0 disables it).
+        accel_calibration: in that window also trust the orientation given to :meth:`StateEstimator.reset`
+            (e.g. from standing with both feet flat on level ground): the gyro is integrated without gravity
+            correction and the accelerometer bias is set to ``mean(a_m) - R_0^T g e_z``. Without it the bias
+            and a tilt error of ``b_a / g`` cannot be told apart (the filter would level itself on the biased
+            accelerometer).
+        accel_calibration_std: std of that bias estimate, its initial covariance in the filter [m/s^2].
     """
 
     dt: float = 0.002
@@ -81,6 +92,9 @@ class StateEstimatorConfig:
     min_switches: int = 1
     aided_gravity: bool = True
     gyro_calibration_time: float = 0.4
+    contact_debounce: float = 0.01
+    accel_calibration: bool = True
+    accel_calibration_std: float = 0.02
 
     def __post_init__(self):
         check_positive(self.dt, "dt")
@@ -88,6 +102,9 @@ class StateEstimatorConfig:
             raise InputError(f"gyro_calibration_time={self.gyro_calibration_time} must be finite and >= 0")
         if not (self.use_switches or self.use_gait):
             raise InputError("use_switches and use_gait are both False: no contact source")
+        check_positive(self.accel_calibration_std, "accel_calibration_std")
+        if not (math.isfinite(self.contact_debounce) and self.contact_debounce >= 0):
+            raise InputError(f"contact_debounce={self.contact_debounce} must be finite and >= 0")
         if int(self.min_switches) < 1:
             raise InputError(f"min_switches={self.min_switches} but must be >= 1")
 
@@ -124,10 +141,15 @@ class StateEstimator:
         # contact flags, per-foot averaging weights over the measured points and a per-foot pattern id,
         # cached per (switches, stance) pattern
         self._models: dict = {}
+        self._pressed: dict = {}
+        self._pressed_for = [0.0, 0.0]
         self._v_prev = np.zeros(3)
         self._calib_left = 0.0
         self._calib_sum = np.zeros(3)
+        self._calib_accel_sum = np.zeros(3)
         self._calib_n = 0
+        self._R_reset = np.eye(3)
+        self._bias_anchored = False
         self._W = np.zeros((N_FEET, self.n_points))
         self._pattern: tuple = (None, None)
 
@@ -137,9 +159,10 @@ class StateEstimator:
         Args:
             q: Pinocchio configuration ``[x, y, z, qx, qy, qz, qw, q_j]`` (nq).
             v: Pinocchio velocity (nv), default zero.
-            gyro_bias: initial gyro bias [rad/s]; None: zero, then the running mean of the gyro over
+            gyro_bias: initial gyro bias [rad/s]; None: zero, then the mean of the gyro over the first
                 ``config.gyro_calibration_time`` (the robot must stand still that long).
-            accel_bias: initial accelerometer bias [m/s^2] (default zero).
+            accel_bias: initial accelerometer bias [m/s^2] (default zero; given, it is trusted as the
+                calibration of ``config.accel_calibration``).
         """
         q = as_vector(q, "q", 7 + self.nj)
         v = np.zeros(6 + self.nj) if v is None else as_vector(v, "v", 6 + self.nj)
@@ -149,9 +172,13 @@ class StateEstimator:
         self._v_prev[:] = self.kf.velocity
         self._calib_left = self.config.gyro_calibration_time if gyro_bias is None else 0.0
         self._calib_sum = np.zeros(3)
+        self._calib_accel_sum = np.zeros(3)
         self._calib_n = 0
+        self._R_reset = R.copy()
+        self._bias_anchored = accel_bias is not None
         self.contact[:] = False
         self._pattern = (None, None)
+        self._pressed_for = [0.0, 0.0]
         self.q[:] = q
         self.q[3:7] = self.orientation.quat
         self.v[:] = v
@@ -189,21 +216,39 @@ class StateEstimator:
         imu = reading.imu
         dt = cfg.dt
 
-        if self._calib_left > 0:
+        calibrating = self._calib_left > 0
+        if calibrating:
+            # Still-stand calibration. The means are applied only at the end of the window: a running mean fed
+            # back through the controller would hide the robot's own motion from it and be learnt as bias.
             self._calib_n += 1
             self._calib_sum += imu.gyro
-            self.orientation.gyro_bias[:] = self._calib_sum / self._calib_n
+            self._calib_accel_sum += imu.accel
             self._calib_left -= dt
+            if self._calib_left <= 0:
+                self._finish_calibration()
         accel_world = None
         if cfg.aided_gravity:
             accel_world = (self.kf.velocity - self._v_prev) / dt
             self._v_prev[:] = self.kf.velocity
-        R = self.orientation.update(imu.gyro, imu.accel, dt, accel_world)
+        # Gravity reference: the specific force (less the base acceleration), and less the estimated accelerometer
+        # bias once a calibration has anchored it (before, the filter's bias would absorb any tilt error).
+        correct = not (calibrating and cfg.accel_calibration)
+        accel = imu.accel - self.kf.accel_bias if self._bias_anchored else imu.accel
+        R = self.orientation.update(imu.gyro, accel, dt, accel_world, correct)
         omega = self.orientation.omega
         self.kf.predict(R, imu.accel, dt)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
 
         contact, W, pattern = self._contact_model(switches, stance)
+        if cfg.use_switches and cfg.contact_debounce > 0:
+            # a (re)contact counts once the foot has been pressed for contact_debounce: impacts and bounces
+            pressed = self._pressed_model(switches)
+            for foot in range(N_FEET):
+                self._pressed_for[foot] = self._pressed_for[foot] + dt if pressed[foot] else 0.0
+            if contact[0] and self._pressed_for[0] < cfg.contact_debounce - 1e-9 or (
+                contact[1] and self._pressed_for[1] < cfg.contact_debounce - 1e-9
+            ):
+                contact = contact & (np.array(self._pressed_for) >= cfg.contact_debounce - 1e-9)
         pts = W @ r
         rel_pos = pts @ R.T
         vel_meas = (W @ r_dot) @ -R.T
@@ -224,6 +269,34 @@ class StateEstimator:
         v[6:] = enc.velocity
         self.last_update_s = time.perf_counter() - t0
         return q.copy(), v.copy()
+
+    def _finish_calibration(self) -> None:
+        """End of the still window: set the IMU biases from the window's means.
+
+        Gyro bias = mean gyro; accelerometer bias = mean specific force less the gravity seen in the orientation
+        given to :meth:`reset`, ``b_a = mean(a_m) - R_0^T g e_z``.
+        """
+        cfg = self.config
+        n = max(1, self._calib_n)
+        self.orientation.gyro_bias = self._calib_sum / n
+        if cfg.accel_calibration:
+            up = self._R_reset[2] * cfg.kf.gravity  # R_0^T (0, 0, g)
+            kf = self.kf
+            kf.x[6:9] = self._calib_accel_sum / n - up
+            kf.P[6:9, :] = 0.0
+            kf.P[:, 6:9] = 0.0
+            kf.P[6:9, 6:9] = cfg.accel_calibration_std**2 * np.eye(3)
+            self._bias_anchored = True
+
+    def _pressed_model(self, switches: np.ndarray) -> tuple[bool, bool]:
+        """Per foot, whether at least ``min_switches`` of its switches are pressed (cached per pattern)."""
+        key = switches.tobytes()
+        out = self._pressed.get(key)
+        if out is None:
+            n = self.config.min_switches
+            out = tuple(int(np.count_nonzero(switches[idx])) >= n for idx in self.foot_point_index)
+            self._pressed[key] = out
+        return out
 
     def _contact_model(self, switches: np.ndarray, stance) -> tuple[np.ndarray, np.ndarray, tuple]:
         """Contact flags, the weights ``W`` (2 x n_points) of each foot's measured point and pattern ids."""
