@@ -4,10 +4,15 @@ One :meth:`PinocchioRobot.update` per control tick computes every rigid-body qua
 and the WBC need, each once:
 
 * ``computeAllTerms``: mass matrix (armature included), nonlinear effects, gravity, joint Jacobians, CoM and
-  its Jacobian, centroidal map;
-* ``computeCoriolisMatrix``: the Coriolis matrix ``C`` with ``dM/dt = C + C^T`` (the property of eq 7);
-* ``computeCentroidalMapTimeVariation``: ``dAg/dt``, whose linear rows give ``dJ_com/dt`` for ``dT/dt``;
-* ``forwardKinematics(q, v, 0)``: point accelerations at zero generalized acceleration (the ``Jdot v`` terms).
+  its Jacobian, centroidal map and its time variation ``dAg/dt`` (whose linear rows give ``dJ_com/dt`` for
+  ``dT/dt``), and the joint accelerations at zero generalized acceleration (the ``Jdot v`` terms);
+* ``computeCoriolisMatrix``: the Coriolis matrix ``C`` with ``dM/dt = C + C^T`` (the property of eq 7), on first
+  access to :attr:`PinocchioRobot.C` or :attr:`PinocchioRobot.C_c` after an update (the WBC does not need it).
+
+Pinocchio versions whose ``computeAllTerms`` leaves ``dAg`` or the accelerations out (checked once per robot)
+get ``computeCentroidalMapTimeVariation`` and ``forwardKinematics(q, v, 0)`` as well. The contact points are
+rigid on their feet, so their positions, Jacobians and drifts follow from the two feet's in a few array
+operations (no per-point Pinocchio calls).
 
 CoM coordinates (paper eq 3): ``nu = T v = [xdot_c, omega_c, qdot]`` with
 
@@ -167,7 +172,7 @@ class PinocchioRobot:
         self.M = np.zeros((nv, nv))
         self.nle = np.zeros(nv)
         self.gravity = np.zeros(nv)
-        self.C = np.zeros((nv, nv))
+        self._C = np.zeros((nv, nv))
         self.R_base = np.eye(3)
         self.com = np.zeros(3)
         self.vcom = np.zeros(3)
@@ -177,7 +182,7 @@ class PinocchioRobot:
         self.Tdot = np.zeros((nv, nv))
         self.nu = np.zeros(nv)
         self.M_c = np.zeros((nv, nv))
-        self.C_c = np.zeros((nv, nv))
+        self._C_c = np.zeros((nv, nv))
         self.h_c = np.zeros(nv)
         self.point_pos = np.zeros((n_p, 3))
         self.point_jac = np.zeros((n_p, 3, nv))
@@ -188,7 +193,72 @@ class PinocchioRobot:
         self.foot_rot = np.zeros((2, 3, 3))
         self.foot_jac = np.zeros((2, 6, nv))
         self._zero_a = np.zeros(nv)
-        self._tril = np.tril_indices(nv, -1)
+        self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
+        self._coriolis_stale = False
+        # CoM-coordinate scratch: the skew matrix of the base angular velocity, M T^-1 dT/dt, R^T [X B].
+        self._skew = np.zeros((3, 3))
+        self._MTiTd = np.zeros((nv, nv))
+        self._w = np.zeros(nv)
+        self._RtXB = np.zeros((3, nv - 3))
+        # Point kinematics from the feet (the points are rigid on their foot frames; see _point_kinematics):
+        # p_k = p_f + r_k, r_k = R_f o_k; [J_k; drift_k] from S = blocks [I, -[r_k]x] on the stacked feet.
+        pf = self.point_foot
+        self._offsets = np.array([cp.offset for cp in self.config.contact_points], dtype=float).reshape(n_p, 3, 1)
+        self._r = np.zeros((n_p, 3, 1))
+        self._S = np.zeros((3 * n_p, 12))
+        sk_dst, sk_src, sk_sign, w_dst, w_src = [], [], [], [], []
+        # -[r]x = [[0, r2, -r1], [-r2, 0, r0], [r1, -r0, 0]] as (row, col, component, sign)
+        skew_entries = (
+            (0, 1, 2, 1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0), (1, 2, 0, 1.0), (2, 0, 1, 1.0), (2, 1, 0, -1.0)
+        )  # fmt: skip
+        for k in range(n_p):
+            f = int(pf[k])
+            for i in range(3):
+                self._S[3 * k + i, 6 * f + i] = 1.0
+            for row, col, comp, sign in skew_entries:
+                sk_dst.append((3 * k + row) * 12 + 6 * f + 3 + col)
+                sk_src.append(3 * k + comp)
+                sk_sign.append(sign)
+                # [omega_f]x = -(-[omega_f]x): the same pattern on the foot's angular velocity, opposite sign
+                w_dst.append((3 * k + row) * 3 * n_p + 3 * k + col)
+                w_src.append(6 * f + 3 + comp)
+        self._sk_dst, self._sk_src = np.array(sk_dst), np.array(sk_src)
+        self._sk_sign = np.array(sk_sign)
+        self._w_dst, self._w_src = np.array(w_dst), np.array(w_src)
+        self._sk_buf = np.zeros(len(sk_dst))
+        self._w_buf = np.zeros(len(w_dst))
+        self._Wx = np.zeros((3 * n_p, 3 * n_p))  # block-diagonal [omega_f(k)]x
+        self._av = np.zeros((2, 12))  # rows: stacked foot spatial accelerations (v_dot = 0), foot velocities
+        self._avp = np.zeros((2, 3 * n_p))  # the same at the points (linear parts, LOCAL_WORLD_ALIGNED)
+        self._drift_tmp = np.zeros(3 * n_p)
+        self._all_terms_complete = self._check_all_terms()
+        # Views of Pinocchio's result buffers (valid for the life of self.data: Pinocchio never reallocates them).
+        data = self.data
+        self._d_M, self._d_nle, self._d_g = data.M, data.nle, data.g
+        self._d_com, self._d_vcom, self._d_hg = data.com[0], data.vcom[0], data.hg.vector
+        self._d_R = data.oMi[1].rotation
+        self._d_Ag3, self._d_dAg3 = data.Ag[:3], data.dAg[:3]
+
+    def _check_all_terms(self) -> bool:
+        """Whether ``computeAllTerms`` alone gives ``dAg`` and the zero-acceleration joint accelerations.
+
+        Checked once at a seeded random state against ``computeCentroidalMapTimeVariation`` and
+        ``forwardKinematics(q, v, 0)``; Pinocchio 3.x and 4.x give both, bit for bit.
+        """
+        model = self.model
+        rng = np.random.default_rng(0)
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        v = rng.uniform(-1.0, 1.0, model.nv)
+        d1, d2 = model.createData(), model.createData()
+        pin.computeAllTerms(model, d1, q, v)
+        pin.computeAllTerms(model, d2, q, v)
+        pin.computeCentroidalMapTimeVariation(model, d2, q, v)
+        pin.forwardKinematics(model, d2, q, v, np.zeros(model.nv))
+        same = np.array_equal(d1.dAg, d2.dAg) and np.array_equal(d1.Ag, d2.Ag)
+        same = same and all(np.array_equal(d1.a[i].vector, d2.a[i].vector) for i in range(model.njoints))
+        if not same:
+            LOGGER.info("computeAllTerms lacks dAg or the zero-acceleration terms: computing them separately")
+        return bool(same)
 
     # ------------------------------------------------------------------ input checks
     def check_state(self, q, v) -> tuple[np.ndarray, np.ndarray]:
@@ -198,13 +268,23 @@ class PinocchioRobot:
             InputError: wrong size, non-finite entries, or a quaternion norm off by more than
                 :data:`QUATERNION_NORM_TOLERANCE`.
         """
-        q = as_vector(q, "q", self.nq)
-        v = as_vector(v, "v", self.nv)
-        norm = math.sqrt(float(q[3:7] @ q[3:7]))
+        # Fast path for float64 vectors of the right size whose sums are finite (hence all entries); anything
+        # else, including finite entries whose sum overflows, goes through the full checks.
+        if not (
+            type(q) is np.ndarray
+            and type(v) is np.ndarray
+            and q.dtype == np.float64
+            and v.dtype == np.float64
+            and q.shape == (self.nq,)
+            and v.shape == (self.nv,)
+            and math.isfinite(q.sum() + v.sum())
+        ):
+            q = as_vector(q, "q", self.nq)
+            v = as_vector(v, "v", self.nv)
+        quat = q[3:7]
+        norm = math.sqrt(float(quat @ quat))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-            raise InputError(
-                f"q[3:7] is the base quaternion (x, y, z, w) and must be unit; its norm is {norm}"
-            )
+            raise InputError(f"q[3:7] is the base quaternion (x, y, z, w) and must be unit; its norm is {norm}")
         if norm != 1.0:
             q = q.copy()
             q[3:7] /= norm
@@ -223,68 +303,124 @@ class PinocchioRobot:
         self.q[:] = q
         self.v[:] = v
         pin.computeAllTerms(model, data, q, v)
-        pin.computeCoriolisMatrix(model, data, q, v)
-        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        if not self._all_terms_complete:
+            pin.computeCentroidalMapTimeVariation(model, data, q, v)
+            pin.forwardKinematics(model, data, q, v, self._zero_a)
+        self._coriolis_stale = True
         M = self.M
-        M[:] = data.M  # upper triangle filled by crba
-        M[self._tril] = M.T[self._tril]
-        self.nle[:] = data.nle
-        self.gravity[:] = data.g
-        self.C[:] = data.C
-        self.com[:] = data.com[0]
-        self.vcom[:] = data.vcom[0]
-        self.hg[:3] = data.hg.linear
-        self.hg[3:] = data.hg.angular
-        R = data.oMi[1].rotation
-        self.R_base[:] = R
+        np.copyto(M, self._d_M)  # upper triangle filled by crba
+        np.copyto(M, M.T, where=self._lower)
+        np.copyto(self.nle, self._d_nle)
+        np.copyto(self.gravity, self._d_g)
+        np.copyto(self.com, self._d_com)
+        np.copyto(self.vcom, self._d_vcom)
+        np.copyto(self.hg, self._d_hg)  # [linear; angular]
+        np.copyto(self.R_base, self._d_R)
         self._update_com_coordinates(v)
-        # Point and foot kinematics: second-order FK at zero acceleration gives Jdot v.
-        pin.forwardKinematics(model, data, q, v, self._zero_a)
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for k, fid in enumerate(self.point_frame_ids):
-            placement = pin.updateFramePlacement(model, data, fid)
-            self.point_pos[k] = placement.translation
-            self.point_jac[k] = pin.getFrameJacobian(model, data, fid, lwa)[:3]
-            self.point_drift[k] = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
-        for k, fid in enumerate(self.foot_frame_ids):
-            placement = pin.updateFramePlacement(model, data, fid)
-            self.foot_pos[k] = placement.translation
-            self.foot_rot[k] = placement.rotation
-            self.foot_jac[k] = pin.getFrameJacobian(model, data, fid, lwa)
-        # CoM coordinates: J_c = J T^-1 and drift at nu_dot = 0: Jdot v - J T^-1 Tdot v.
-        nv = self.nv
-        jac_flat = self.point_jac.reshape(-1, nv)
-        np.matmul(jac_flat, self.T_inv, out=self.point_jac_c.reshape(-1, nv))
-        w = self.T_inv @ (self.Tdot @ v)
-        self.point_drift_c.reshape(-1)[:] = self.point_drift.reshape(-1) - jac_flat @ w
+        self._point_kinematics(v)
 
     def _update_com_coordinates(self, v: np.ndarray) -> None:
-        """Eq 3-4: T, T^-1, dT/dt, nu, M_c, C_c and h_c from the quantities already computed."""
-        data = self.data
+        """Eq 3-4: T, T^-1, dT/dt, nu, M_c and h_c from the quantities already computed (C_c: lazily)."""
         R = self.R_base
         inv_m = 1.0 / self.mass
         T, Td, Ti = self.T, self.Tdot, self.T_inv
-        T[:3] = data.Ag[:3]
-        T[:3] *= inv_m  # linear centroidal momentum = m v_com, so J_com = Ag[:3] / m
+        np.multiply(self._d_Ag3, inv_m, out=T[:3])  # linear centroidal momentum = m v_com: J_com = Ag[:3] / m
         T[3:6, 3:6] = R
-        Td[:3] = data.dAg[:3]
-        Td[:3] *= inv_m
-        wx, wy, wz = v[3], v[4], v[5]
-        Td[3:6, 3:6] = R @ np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
+        np.multiply(self._d_dAg3, inv_m, out=Td[:3])
+        sk = self._skew
+        wx, wy, wz = float(v[3]), float(v[4]), float(v[5])
+        sk[0, 1], sk[0, 2], sk[1, 0], sk[1, 2], sk[2, 0], sk[2, 1] = -wz, wy, wz, -wx, -wy, wx
+        np.matmul(R, sk, out=Td[3:6, 3:6])
         # Block inverse: T = [[A, B], [0, I]], A = [[R, X], [0, R]], A^-1 = [[R^T, -R^T X R^T], [0, R^T]].
         Rt = R.T
         Ti[:3, :3] = Rt
         Ti[3:6, 3:6] = Rt
-        Ti[:3, 3:6] = -(Rt @ T[:3, 3:6] @ Rt)
-        Ti[:3, 6:] = -(Rt @ T[:3, 6:])
+        RtXB = self._RtXB
+        np.matmul(Rt, T[:3, 3:], out=RtXB)  # [R^T X, R^T B]
+        np.matmul(RtXB[:, :3], Rt, out=Ti[:3, 3:6])
+        np.negative(Ti[:3, 3:6], out=Ti[:3, 3:6])
+        np.negative(RtXB[:, 3:], out=Ti[:3, 6:])
         # rows 3:6 of -A^-1 B are zero since B has zero angular rows; T_inv[6:, 6:] = I is set once.
         np.matmul(T, v, out=self.nu)
         MTi = self.M @ Ti
         TiT = Ti.T
         np.matmul(TiT, MTi, out=self.M_c)
-        MTiTd = MTi @ Td
-        np.matmul(TiT, (self.C - MTiTd) @ Ti, out=self.C_c)
-        np.matmul(TiT, self.nle - MTiTd @ v, out=self.h_c)
+        np.matmul(MTi, Td, out=self._MTiTd)
+        np.matmul(TiT, self.nle - self._MTiTd @ v, out=self.h_c)
+
+    def _point_kinematics(self, v: np.ndarray) -> None:
+        """Foot frames from Pinocchio, then every contact point from its foot (LOCAL_WORLD_ALIGNED).
+
+        With ``r_k = R_f o_k`` the world offset of point k from its foot's origin: ``p_k = p_f + r_k``,
+        ``J_k = J_f,lin - [r_k]x J_f,ang`` and, at ``v_dot = 0``, the classical acceleration
+        ``a_k = (a_f,lin + alpha_f x r_k) + omega_f x v_k`` with ``v_k = J_k v``. In CoM coordinates
+        ``J_c = J T^-1`` and the drift at ``nu_dot = 0`` is ``Jdot v - J T^-1 Tdot v``.
+        """
+        model, data = self.model, self.data
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        av = self._av
+        for k, fid in enumerate(self.foot_frame_ids):
+            placement = pin.updateFramePlacement(model, data, fid)
+            self.foot_pos[k] = placement.translation
+            self.foot_rot[k] = placement.rotation
+            self.foot_jac[k] = pin.getFrameJacobian(model, data, fid, lwa)
+            av[0, 6 * k : 6 * k + 6] = pin.getFrameAcceleration(model, data, fid, lwa).vector
+        nv = self.nv
+        jac_feet = self.foot_jac.reshape(12, nv)
+        np.matmul(jac_feet, v, out=av[1])
+        pf = self.point_foot
+        r = self._r
+        np.matmul(self.foot_rot[pf], self._offsets, out=r)
+        r_flat = r.reshape(-1)
+        np.add(self.foot_pos[pf], r.reshape(-1, 3), out=self.point_pos)
+        np.multiply(r_flat.take(self._sk_src), self._sk_sign, out=self._sk_buf)
+        S = self._S
+        S.flat[self._sk_dst] = self._sk_buf
+        jac_flat = self.point_jac.reshape(-1, nv)
+        np.matmul(S, jac_feet, out=jac_flat)
+        avp = self._avp
+        np.matmul(av, S.T, out=avp)  # [spatial accelerations; velocities] of the points
+        np.multiply(av[1].take(self._w_src), self._sk_sign, out=self._w_buf)
+        np.negative(self._w_buf, out=self._w_buf)
+        Wx = self._Wx
+        Wx.flat[self._w_dst] = self._w_buf
+        drift = self.point_drift.reshape(-1)
+        np.matmul(Wx, avp[1], out=drift)
+        drift += avp[0]
+        # CoM coordinates
+        np.matmul(jac_flat, self.T_inv, out=self.point_jac_c.reshape(-1, nv))
+        w = self._w
+        np.matmul(self.T_inv, self.Tdot @ v, out=w)
+        np.matmul(jac_flat, w, out=self._drift_tmp)
+        np.subtract(drift, self._drift_tmp, out=self.point_drift_c.reshape(-1))
+
+    def _update_coriolis(self) -> None:
+        """``computeCoriolisMatrix`` at the state of the last update, and ``C_c = T^-T (C - M T^-1 dT/dt) T^-1``."""
+        self._coriolis_stale = False
+        pin.computeCoriolisMatrix(self.model, self.data, self.q, self.v)
+        self._C[:] = self.data.C
+        Ti = self.T_inv
+        np.matmul(Ti.T, (self._C - self._MTiTd) @ Ti, out=self._C_c)
+
+    @property
+    def C(self) -> np.ndarray:  # noqa: N802 (the paper's name)
+        """Coriolis matrix ``C(q, v)`` with ``dM/dt = C + C^T`` (nv x nv), Pinocchio coordinates.
+
+        Computed on first access after an update (the WBC does not need it; the leg observer does).
+        """
+        if self._coriolis_stale:
+            self._update_coriolis()
+        return self._C
+
+    @property
+    def C_c(self) -> np.ndarray:  # noqa: N802
+        """Coriolis matrix in CoM coordinates (eq 4), ``T^-T (C - M T^-1 dT/dt) T^-1``.
+
+        Computed on first access after an update, with :attr:`C`.
+        """
+        if self._coriolis_stale:
+            self._update_coriolis()
+        return self._C_c
 
     # ------------------------------------------------------------------ helpers
     def contact_jacobian(self, mask, com_coordinates: bool = True) -> tuple[np.ndarray, np.ndarray]:
