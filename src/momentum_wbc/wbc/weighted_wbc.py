@@ -22,10 +22,12 @@ momentum observer gives, eq 17), split into the stance part (compensated by the 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from .._validation import as_vector
 from ..exceptions import InputError
@@ -116,6 +118,39 @@ class WeightedWBC:
         self._reg = np.concatenate([np.full(self.nv, cfg.w_reg_acc), np.full(3 * self.n_p, cfg.w_reg_force)])
         self._prev_solution: np.ndarray | None = None
         self.n_failures = 0
+        # Per-tick scratch and index caches (the hot path makes few numpy calls, each costs about 1-3 us).
+        self._P0 = np.diag(self._reg)  # the cost matrix before the tasks are added
+        self._zeros = np.zeros(self.nv)
+        self._zeros.setflags(write=False)
+        self._mg = robot.mass * robot.gravity_vector
+        self._eye_nv = np.eye(self.nv)
+        self._eye_nv.setflags(write=False)
+        self._jjt_reg: dict[int, np.ndarray] = {}
+        self._ori_diag = np.array([3 * self.n + 3, 4 * self.n + 4, 5 * self.n + 5])
+        # Flat (3 n_p) indices of the swing-task rows of each foot: (point index within the foot, axis).
+        self._swing_index = [
+            np.array([3 * int(robot.foot_point_index[f][p]) + a for p, a in self.swing_rows], dtype=np.intp)
+            for f in range(2)
+        ]
+        self._bounds_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        # The least-squares tasks of eq 39 stacked as rows of one matrix, P = R + A^T W A and q = -A^T W b:
+        # [CoM wrench (6, force columns) | base orientation (3, columns 3:6) | stance no-slip, every point
+        # (3 n_p) | swing rows of the right foot, of the left foot (n_sw each)]; W per stance pattern.
+        n_sw = self.n_sw
+        self._r_st = 9
+        self._r_sw = 9 + 3 * self.n_p
+        m = self._r_sw + 2 * n_sw
+        self._A_task = np.zeros((m, self.n))
+        self._A_task[6:9, 3:6] = np.eye(3)
+        self._b_task = np.zeros(m)
+        self._WA = np.zeros((m, self.n))
+        self._wb = np.zeros(m)
+        self._A_com = self._A_task[:6, self.i_f :].reshape(6, self.n_p, 3)
+        self._swing_all = np.concatenate(self._swing_index)
+        self._weights_cache: dict[tuple, np.ndarray] = {}
+        self._err = np.empty(6)
+        self._derr = np.empty(6)
+        self._acc = np.empty(6)
 
     # ------------------------------------------------------------------ references
     def desired_com_wrench(self, ref: CoMReference) -> np.ndarray:
@@ -123,16 +158,21 @@ class WeightedWBC:
 
         The orientation error is ``log(R_ref R^T)`` in world axes; ``M_com`` is the 6x6 CoM block of ``M_c``.
         """
+        return self._com_errors_and_wrench(ref)
+
+    def _com_errors_and_wrench(self, ref: CoMReference) -> np.ndarray:
+        """:meth:`desired_com_wrench`, leaving the pose and velocity errors in ``self._err``, ``self._derr``."""
         robot, cfg = self.robot, self.config
-        err = np.empty(6)
-        err[:3] = ref.pos - robot.com
+        err, derr, acc = self._err, self._derr, self._acc
+        np.subtract(ref.pos, robot.com, out=err[:3])
         err[3:] = pin.log3(ref.rot @ robot.R_base.T)
-        derr = np.empty(6)
-        derr[:3] = ref.vel - robot.nu[:3]
-        derr[3:] = ref.omega - robot.nu[3:6]
-        acc = np.concatenate([ref.acc, ref.domega])
+        nu = robot.nu
+        np.subtract(ref.vel, nu[:3], out=derr[:3])
+        np.subtract(ref.omega, nu[3:6], out=derr[3:])
+        acc[:3] = ref.acc
+        acc[3:] = ref.domega
         w = cfg.kp_com * err + cfg.kd_com * derr + robot.M_c[:6, :6] @ acc
-        w[:3] -= robot.mass * robot.gravity_vector
+        w[:3] -= self._mg
         if cfg.angular_task == "momentum":
             w[3:] = -cfg.k_angular_momentum * robot.hg[3:]
         return w
@@ -151,16 +191,74 @@ class WeightedWBC:
             J_sw: swing-task rows of the Jacobian (n_sw x nv), CoM coordinates.
             tau_ext_swing: ``J_sw,point^T f_hat_sw`` (nv), CoM coordinates.
         """
-        robot = self.robot
-        J_st, _ = robot.contact_jacobian(stance_mask)
-        nv = self.nv
-        if J_st.shape[0] == 0:
-            P = np.eye(nv)
+        J_st, _ = self.robot.contact_jacobian(stance_mask)
+        return self._swing_compensation(J_st, J_sw, tau_ext_swing)
+
+    def _swing_compensation(self, J_st: np.ndarray, J_sw: np.ndarray, tau_ext_swing: np.ndarray) -> np.ndarray:
+        """:meth:`swing_compensation` from the stacked stance Jacobian (``J_st``, 3 k x nv)."""
+        eye = self._eye_nv
+        k = J_st.shape[0]
+        if k == 0:
+            P = eye
         else:
-            JJt = J_st @ J_st.T + 1e-9 * np.eye(J_st.shape[0])
-            P = np.eye(nv) - J_st.T @ np.linalg.solve(JJt, J_st)
-        Mproj = P @ robot.M_c + np.eye(nv) - P
-        return J_sw @ np.linalg.solve(Mproj, P @ tau_ext_swing)
+            reg = self._jjt_reg.get(k)
+            if reg is None:
+                reg = self._jjt_reg[k] = 1e-9 * np.eye(k)
+            P = eye - J_st.T @ _solve(J_st @ J_st.T + reg, J_st)
+        Mproj = P @ self.robot.M_c + eye - P
+        return J_sw @ _solve(Mproj, P @ tau_ext_swing)
+
+    def _task_weights(self, stance: np.ndarray, swinging: list[bool], orientation: bool) -> np.ndarray:
+        """Square roots of the row weights of the stacked tasks.
+
+        W_com (eq 27), the orientation weight, W_st on the stance points' rows (eq 36), W_sw on the rows of the
+        swinging feet (eq 34), zero elsewhere.
+        """
+        cfg = self.config
+        key = (
+            stance.tobytes(), swinging[0], swinging[1], orientation, np.asarray(cfg.w_com, dtype=float).tobytes(),
+            float(cfg.w_orientation), float(cfg.w_stance), float(cfg.w_swing),
+        )  # fmt: skip
+        w = self._weights_cache.get(key)
+        if w is not None:
+            return w
+        w = np.zeros(self._b_task.shape[0])
+        w[:6] = cfg.w_com
+        if orientation:
+            w[6:9] = cfg.w_orientation
+        w[self._r_st : self._r_sw] = np.repeat(np.where(stance, float(cfg.w_stance), 0.0), 3)
+        for foot in range(2):
+            if swinging[foot]:
+                w[self._r_sw + foot * self.n_sw : self._r_sw + (foot + 1) * self.n_sw] = cfg.w_swing
+        w = np.sqrt(w)
+        if len(self._weights_cache) < 256:
+            self._weights_cache[key] = w
+        return w
+
+    def _bounds(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eq 38's box bounds for a stance pattern: stance fz in [fz_min, fz_max], swing forces zero."""
+        cfg = self.config
+        key = (stance.tobytes(), float(cfg.fz_min), float(cfg.fz_max))
+        cached = self._bounds_cache.get(key)
+        if cached is not None:
+            return cached
+        nv, i_f = self.nv, self.i_f
+        lb, ub = np.empty(self.n), np.empty(self.n)
+        lb[:nv] = -np.inf
+        ub[:nv] = np.inf
+        for k in range(self.n_p):
+            c = i_f + 3 * k
+            if stance[k]:
+                lb[c : c + 2] = -np.inf
+                ub[c : c + 2] = np.inf
+                lb[c + 2] = cfg.fz_min
+                ub[c + 2] = cfg.fz_max
+            else:
+                lb[c : c + 3] = 0.0
+                ub[c : c + 3] = 0.0
+        if len(self._bounds_cache) < 64:
+            self._bounds_cache[key] = (lb, ub)
+        return lb, ub
 
     # ------------------------------------------------------------------ the QP
     def solve(
@@ -191,102 +289,90 @@ class WeightedWBC:
         stance = np.asarray(stance_mask, dtype=bool)
         if stance.shape != (n_p,):
             raise InputError(f"stance_mask has shape {stance.shape} but the robot has {n_p} contact points")
-        zeros = np.zeros(nv)
-        t_st = zeros if tau_ext_stance is None else as_vector(tau_ext_stance, "tau_ext_stance", nv)
-        t_sw = zeros if tau_ext_swing is None else as_vector(tau_ext_swing, "tau_ext_swing", nv)
+        t_st = self._zeros if tau_ext_stance is None else _vector(tau_ext_stance, "tau_ext_stance", nv)
+        t_sw = self._zeros if tau_ext_swing is None else _vector(tau_ext_swing, "tau_ext_swing", nv)
         if cfg.swing_compensation not in ("projected", "inverse_dynamics", "both"):
             raise InputError(
                 f"config.swing_compensation={cfg.swing_compensation!r} is not one of "
                 "'projected', 'inverse_dynamics', 'both'"
             )
-        t_ext = t_st.copy() if cfg.stance_estimate_in_dynamics else np.zeros(nv)
+        t_ext = t_st.copy() if cfg.stance_estimate_in_dynamics else self._zeros
         if cfg.swing_compensation != "projected":
-            t_ext += t_sw
+            t_ext = t_ext + t_sw
         compensate_swing = compensate_swing and cfg.swing_compensation != "inverse_dynamics"
 
-        Jc = robot.point_jac_c  # (n_p, 3, nv)
-        drift = robot.point_drift_c
-        Mc = robot.M_c
-        hc = robot.h_c
-
-        P = qp.P
-        g = qp.q
-        P[:] = 0.0
-        P[np.diag_indices(self.n)] = self._reg
-        g[:] = 0.0
+        Jc_flat = robot.point_jac_c.reshape(3 * n_p, nv)  # (3 n_p, nv): point k's rows are 3k..3k+2
+        drift_flat = robot.point_drift_c.reshape(-1)
+        At, bt = self._A_task, self._b_task
+        r_st, r_sw, n_sw = self._r_st, self._r_sw, self.n_sw
 
         # --- CoM wrench task (eq 27): sum_st J_com^T f + J_com^T f_st_hat = w_des.
-        w_des = self.desired_com_wrench(com_ref)
-        Jf_com = Jc[:, :, :6].transpose(2, 0, 1).reshape(6, 3 * n_p)  # wrench about the CoM per unit force
-        b_com = w_des - t_st[:6]
-        Wc = cfg.w_com
-        P[i_f:, i_f:] += Jf_com.T @ (Wc[:, None] * Jf_com)
-        g[i_f:] -= Jf_com.T @ (Wc * b_com)
+        w_des = self._com_errors_and_wrench(com_ref)
+        np.copyto(self._A_com, robot.point_jac_c[:, :, :6].transpose(2, 0, 1))  # CoM wrench per unit force
+        np.subtract(w_des, t_st[:6], out=bt[:6])
 
-        # --- Base orientation task (not in the paper; see WBCConfig.angular_task).
-        if cfg.angular_task == "momentum" and cfg.w_orientation > 0:
-            P[3:6, 3:6] += cfg.w_orientation * np.eye(3)
-            g[3:6] -= cfg.w_orientation * self.orientation_acceleration(com_ref)
+        # --- Base orientation task (not in the paper; see WBCConfig.angular_task); the errors of eq 25 reused.
+        orientation = cfg.angular_task == "momentum" and cfg.w_orientation > 0
+        if orientation:
+            bt[6:9] = cfg.kp_orientation * self._err[3:] + cfg.kd_orientation * self._derr[3:] + com_ref.domega
+        else:
+            bt[6:9] = 0.0  # weight 0: keep the rows finite
 
-        # --- Stance no-slip task (eq 36): J_st nu_dot + Jdot_st nu = 0.
-        if stance.any():
-            J_st = Jc[stance].reshape(-1, nv)
-            d_st = drift[stance].reshape(-1)
-            P[:nv, :nv] += cfg.w_stance * (J_st.T @ J_st)
-            g[:nv] += cfg.w_stance * (J_st.T @ d_st)
+        # --- Stance no-slip task (eq 36): J_st nu_dot + Jdot_st nu = 0 (every point's rows; swing points weigh 0).
+        At[r_st:r_sw, :nv] = Jc_flat
+        np.negative(drift_flat, out=bt[r_st:r_sw])
 
         # --- Swing task (eqs 28, 33, 34).
-        swing_acc_des = np.zeros(self.n_sw * 2)
+        At[r_sw:, :nv] = Jc_flat[self._swing_all]
+        bt[r_sw:] = 0.0
+        swing_acc_des = np.zeros(n_sw * 2)
         compensation = np.zeros(0)
-        swing_feet = [f for f in range(2) if not stance[robot.foot_point_index[f]].any()]
-        rows_J, rows_b = [], []
-        for foot in swing_feet:
-            idx = robot.foot_point_index[foot]
-            if swing_ref is None:
-                break
-            pos_ref, vel_ref, acc_ref = swing_ref
-            J_rows = np.array([Jc[idx[p], a] for p, a in self.swing_rows])
-            x = np.array([robot.point_pos[idx[p], a] for p, a in self.swing_rows])
-            xd = J_rows @ robot.nu
-            pr = np.array([pos_ref[idx[p], a] for p, a in self.swing_rows])
-            vr = np.array([vel_ref[idx[p], a] for p, a in self.swing_rows])
-            ar = np.array([acc_ref[idx[p], a] for p, a in self.swing_rows])
-            acc_cmd = ar + cfg.kp_swing * (pr - x) + cfg.kd_swing * (vr - xd)
-            if compensate_swing and tau_ext_swing is not None:
-                compensation = self.swing_compensation(stance, J_rows, t_sw)
-                acc_cmd = acc_cmd - compensation
-            d_rows = np.array([drift[idx[p], a] for p, a in self.swing_rows])
-            rows_J.append(J_rows)
-            rows_b.append(acc_cmd - d_rows)
-            swing_acc_des[: len(acc_cmd)] = acc_cmd
-        if rows_J:
-            J_sw = np.vstack(rows_J)
-            b_sw = np.concatenate(rows_b)
-            P[:nv, :nv] += cfg.w_swing * (J_sw.T @ J_sw)
-            g[:nv] -= cfg.w_swing * (J_sw.T @ b_sw)
+        swinging = [False, False]
+        if swing_ref is not None:
+            pos_ref, vel_ref, acc_ref = (np.asarray(r).reshape(-1) for r in swing_ref)
+            pos_flat = robot.point_pos.reshape(-1)
+            for foot in range(2):
+                if stance[robot.foot_point_index[foot]].any():
+                    continue
+                swinging[foot] = True
+                rows = self._swing_index[foot]
+                seg = slice(r_sw + foot * n_sw, r_sw + (foot + 1) * n_sw)
+                J_rows = At[seg, :nv]
+                xd = J_rows @ robot.nu
+                acc_cmd = acc_ref.take(rows) + cfg.kp_swing * (pos_ref.take(rows) - pos_flat.take(rows)) + (
+                    cfg.kd_swing * (vel_ref.take(rows) - xd)
+                )
+                if compensate_swing and tau_ext_swing is not None:
+                    J_st = robot.point_jac_c[stance].reshape(-1, nv)
+                    compensation = self._swing_compensation(J_st, J_rows, t_sw)
+                    acc_cmd = acc_cmd - compensation
+                np.subtract(acc_cmd, drift_flat.take(rows), out=bt[seg])
+                swing_acc_des[: len(acc_cmd)] = acc_cmd
+
+        # --- P = R + A^T W A, q = -A^T W b, as (W^1/2 A)^T (W^1/2 A) (symmetric to the last bit).
+        sqrt_w = self._task_weights(stance, swinging, orientation)
+        P = qp.P
+        g = qp.q
+        WA = self._WA
+        np.multiply(At, sqrt_w[:, None], out=WA)
+        np.matmul(WA.T, WA, out=P)
+        P += self._P0
+        np.multiply(sqrt_w, bt, out=self._wb)
+        np.matmul(WA.T, self._wb, out=g)
+        np.negative(g, out=g)
 
         # --- Dynamics, CoM rows (eq 37): M_c[:6] nu_dot - J_com^T f = -h_c[:6] + tau_ext[:6].
         A = qp.A
-        A[:, :nv] = Mc[:6]
+        A[:, :nv] = robot.M_c[:6]
         if cfg.decoupled_dynamics:
             A[:, 6:nv] = 0.0
-        A[:, i_f:] = -Jf_com
-        qp.b[:] = t_ext[:6] - hc[:6]
+        np.negative(At[:6, i_f:], out=A[:, i_f:])
+        np.subtract(t_ext[:6], robot.h_c[:6], out=qp.b)
 
         # --- Friction pyramid bounds (eq 38): stance fz in [fz_min, fz_max], swing forces zero.
-        lb, ub = qp.lb, qp.ub
-        lb[:nv] = -np.inf
-        ub[:nv] = np.inf
-        for k in range(n_p):
-            c = i_f + 3 * k
-            if stance[k]:
-                lb[c : c + 2] = -np.inf
-                ub[c : c + 2] = np.inf
-                lb[c + 2] = cfg.fz_min
-                ub[c + 2] = cfg.fz_max
-            else:
-                lb[c : c + 3] = 0.0
-                ub[c : c + 3] = 0.0
+        lb, ub = self._bounds(stance)
+        np.copyto(qp.lb, lb)
+        np.copyto(qp.ub, ub)
 
         result = qp.solve()
         used_fallback = False
@@ -343,3 +429,22 @@ class WeightedWBC:
 
     def __repr__(self) -> str:
         return f"WeightedWBC(n={self.n}, n_eq=6, n_in={4 * self.n_p}, solver={self.config.solver!r})"
+
+
+def _vector(x, name: str, size: int) -> np.ndarray:
+    """:func:`as_vector` with a fast path for a float64 vector of the right size with a finite sum."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (size,) and math.isfinite(x.sum()):
+        return x
+    return as_vector(x, name, size)
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.solve(a, b)`` through LAPACK's ``dgesv`` directly.
+
+    The same factorization (bit-identical results) at a fraction of the call overhead; a singular ``a`` raises
+    as ``numpy.linalg.solve`` does.
+    """
+    _, _, x, info = lapack.dgesv(a, b)
+    if info != 0:
+        return np.linalg.solve(a, b)
+    return x
