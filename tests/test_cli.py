@@ -203,11 +203,20 @@ def test_sim_walk_log_csv_has_one_row_per_tick(sim_walk):
     assert not list(out.glob("*.png"))  # --no-plots
 
 
-def test_sim_video_without_qpos_warns_and_succeeds(capsys, caplog, tmp_path):
-    argv = ["sim", "walk", "--controller", "standard", "--duration", "0.1", "--no-plots", "--video"]
-    rc, out, err = run([*argv, "--out", tmp_path / "v"], capsys)
-    assert rc == 0
-    assert "video needs qpos logging" in err + caplog.text or list((tmp_path / "v").glob("video.*"))
+def test_sim_video_renders_offscreen(tmp_path):
+    """--video end to end in a fresh process (MUJOCO_GL must be set before mujoco is first imported)."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MUJOCO_GL="egl")
+    out = tmp_path / "v"
+    cmd = [sys.executable, "-m", "momentum_wbc.sim.cli", "sim", "walk", "--controller", "standard",
+           "--duration", "0.3", "--no-plots", "--video", "-q", "--out", str(out)]  # fmt: skip
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    videos = list(out.glob("video.*"))
+    assert videos and videos[0].stat().st_size > 10_000
 
 
 def test_compare_walk_writes_one_summary_per_controller(capsys, tmp_path):
