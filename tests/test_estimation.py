@@ -44,8 +44,14 @@ def bruce():
 
 
 def rot_zyx(yaw, pitch, roll):
-    cy, sy, cp, sp, cr, sr = (math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch), math.cos(roll),
-                              math.sin(roll))
+    cy, sy, cp, sp, cr, sr = (
+        math.cos(yaw),
+        math.sin(yaw),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(roll),
+        math.sin(roll),
+    )
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
@@ -135,8 +141,9 @@ def test_kf_prediction_is_the_constant_acceleration_model():
     accel = R.T @ (a_world + [0.0, 0.0, G]) + [0.05, 0.0, 0.0]
     kf.predict(R, accel, 0.01)
     np.testing.assert_allclose(kf.velocity, [0.105, -0.003, -0.198], atol=1e-12)
-    np.testing.assert_allclose(kf.position, [1.0 + 0.001 + 0.5 * 0.5e-4, 2.0 - 0.5 * 0.3e-4,
-                                             0.4 - 0.002 + 0.5 * 0.2e-4], atol=1e-12)
+    np.testing.assert_allclose(
+        kf.position, [1.0 + 0.001 + 0.5 * 0.5e-4, 2.0 - 0.5 * 0.3e-4, 0.4 - 0.002 + 0.5 * 0.2e-4], atol=1e-12
+    )
 
 
 def test_kf_new_contact_takes_the_covariance_of_the_sum():
@@ -241,8 +248,7 @@ def test_readings_bad_input():
     with pytest.raises(InputError, match="velocity"):
         EncoderReading(np.zeros(10), np.zeros(9))
     with pytest.raises(InputError, match="switches"):
-        SensorReading(ImuReading(np.zeros(3), np.zeros(3)), EncoderReading(np.zeros(2), np.zeros(2)),
-                      np.zeros((2, 2)))
+        SensorReading(ImuReading(np.zeros(3), np.zeros(3)), EncoderReading(np.zeros(2), np.zeros(2)), np.zeros((2, 2)))
 
 
 def test_estimator_bad_input(bruce):
@@ -282,8 +288,7 @@ class ScriptedKinematics:
         return self.r, self.r_dot
 
 
-def synthetic_walk(duration=8.0, dt=0.002, seed=0, gyro_bias=(0.003, -0.004, 0.002),
-                   accel_bias=(0.05, -0.04, 0.08)):
+def synthetic_walk(duration=8.0, dt=0.002, seed=0, gyro_bias=(0.003, -0.004, 0.002), accel_bias=(0.05, -0.04, 0.08)):
     """Walking-like base motion, alternating stationary feet; yields (t, truth, reading, stance, kin)."""
     rng = np.random.default_rng(seed)
     kin = ScriptedKinematics()
@@ -292,12 +297,11 @@ def synthetic_walk(duration=8.0, dt=0.002, seed=0, gyro_bias=(0.003, -0.004, 0.0
 
     def base(t):
         w = 2 * math.pi * f
-        p = np.array([0.2 * t + 0.01 * math.sin(w * t), 0.03 * math.sin(w * t / 2),
-                      0.42 + 0.005 * math.sin(w * t)])
-        v = np.array([0.2 + 0.01 * w * math.cos(w * t), 0.015 * w * math.cos(w * t / 2),
-                      0.005 * w * math.cos(w * t)])
-        a = np.array([-0.01 * w * w * math.sin(w * t), -0.0075 * w * w * math.sin(w * t / 2),
-                      -0.005 * w * w * math.sin(w * t)])
+        p = np.array([0.2 * t + 0.01 * math.sin(w * t), 0.03 * math.sin(w * t / 2), 0.42 + 0.005 * math.sin(w * t)])
+        v = np.array([0.2 + 0.01 * w * math.cos(w * t), 0.015 * w * math.cos(w * t / 2), 0.005 * w * math.cos(w * t)])
+        a = np.array(
+            [-0.01 * w * w * math.sin(w * t), -0.0075 * w * w * math.sin(w * t / 2), -0.005 * w * w * math.sin(w * t)]
+        )
         yaw, pitch, roll = 0.1 * math.sin(0.5 * t), 0.03 * math.sin(w * t), 0.05 * math.sin(w * t / 2)
         dyaw, dpitch = 0.05 * math.cos(0.5 * t), 0.03 * w * math.cos(w * t)
         droll = 0.025 * w * math.cos(w * t / 2)
@@ -336,13 +340,15 @@ def synthetic_walk(duration=8.0, dt=0.002, seed=0, gyro_bias=(0.003, -0.004, 0.0
 
 def test_synthetic_trace_converges_from_wrong_initial_state():
     """Start 0.37 m/s and 0.11 rad off with unknown IMU biases: the velocity settles within 2 s and the tilt
-    within 4 s (the gravity correction's time constant is 2 s); the position (observable only relative to the
+    within 4 s (with a gravity-correction time constant of 2 s); the position (observable only relative to the
     contacts) keeps the offset of the first tenth of a second and drifts less than 2 cm in the 6 s after."""
     est = None
     errs, tilts, pos_errs, times = [], [], [], []
     for t, (p, v, R), reading, stance, kin in synthetic_walk():
         if est is None:
-            est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0))
+            # kp = 0.5 (default 0.2) so that a 0.11 rad initial tilt error settles within the 8 s trace
+            cfg = StateEstimatorConfig(gyro_calibration_time=0.0, orientation=OrientationFilterConfig(kp=0.5))
+            est = StateEstimator(kin, cfg)
             q0 = np.zeros(8)
             q0[:3] = p
             q0[3:7] = matrix_to_quat(R @ rot_zyx(0.0, 0.1, -0.05))
@@ -359,8 +365,12 @@ def test_synthetic_trace_converges_from_wrong_initial_state():
     assert err0 > 0.35
     assert tilts[0] > 0.1
     rms = float(np.sqrt(np.mean(errs[times > 2.0] ** 2)))
-    LOGGER.info("synthetic: velocity RMS after 2 s %.4f m/s, max tilt error after 4 s %.4f rad, max position "
-                "error %.4f m", rms, tilts[times > 4.0].max(), np.linalg.norm(pos_errs, axis=1).max())
+    LOGGER.info(
+        "synthetic: velocity RMS after 2 s %.4f m/s, max tilt error after 4 s %.4f rad, max position error %.4f m",
+        rms,
+        tilts[times > 4.0].max(),
+        np.linalg.norm(pos_errs, axis=1).max(),
+    )
     assert rms < 0.02
     assert tilts[times > 4.0].max() < 0.025
     drift = np.linalg.norm(pos_errs[times > 2.0] - pos_errs[np.searchsorted(times, 2.0)], axis=-1)
@@ -460,8 +470,17 @@ def test_update_time_is_inside_the_control_budget(bruce):
 
 
 # ------------------------------------------------------------------------------------------ MuJoCo
-def simulate(duration, mode="standard", feed="truth", noise=None, est_config=None, push=None, command=0.2,
-             walk_start=0.5, command_ramp=1.0):
+def simulate(
+    duration,
+    mode="standard",
+    feed="truth",
+    noise=None,
+    est_config=None,
+    push=None,
+    command=0.2,
+    walk_start=0.5,
+    command_ramp=1.0,
+):
     """Closed loop mirroring :func:`momentum_wbc.sim.scenarios.run_scenario`, with the estimator in it.
 
     The estimator always runs on the simulated sensors; ``feed`` says what the controller gets: ``"truth"``
@@ -507,8 +526,12 @@ def simulate(duration, mode="standard", feed="truth", noise=None, est_config=Non
             ctl.start_walking(t)
         ramp = 0.0 if t < walk_start else min(1.0, (t - walk_start) / command_ramp)
         cmd = (ramp * command, 0.0, 0.0)
-        if push_state == "off" and t >= push[1] and ctl.gait.walking and ctl.gait.stance_side == "left" and (
-            t - ctl.gait.step_start < 1.5 * ccfg.dt
+        if (
+            push_state == "off"
+            and t >= push[1]
+            and ctl.gait.walking
+            and ctl.gait.stance_side == "left"
+            and (t - ctl.gait.step_start < 1.5 * ccfg.dt)
         ):
             plant.set_push(plant.foot_body_ids[0], np.asarray(push[0], dtype=float), point_local=center)
             push_state, push_t0 = "on", t
@@ -517,12 +540,6 @@ def simulate(duration, mode="standard", feed="truth", noise=None, est_config=Non
             push_state = "done"
         tw = time.perf_counter()
         q_c, v_c = (q_true, v_true) if feed == "truth" else (q_est, v_est)
-        if feed == "lagged":  # diagnostic: true base, joints from the (1 ms old) sensors
-            q_c, v_c = q_true.copy(), v_true.copy()
-            q_c[7:], v_c[6:] = reading.encoders.position, reading.encoders.velocity
-        if feed == "est_base_true_joints":  # diagnostic
-            q_c, v_c = q_est.copy(), v_est.copy()
-            q_c[7:], v_c[6:] = q_true[7:], v_true[6:]
         tau, *_ = ctl.step(t, q_c, v_c, plant.contacts(), cmd)
         log["tick_s"].append(time.perf_counter() - tw)
         plant.step(tau, n_sub)
@@ -542,8 +559,9 @@ def simulate(duration, mode="standard", feed="truth", noise=None, est_config=Non
     out = {key: np.array(val) for key, val in log.items()}
     walked = max(1e-9, out["t"][-1] - walk_start)
     disp = truth.com - (x_start if x_start is not None else truth.com)
-    out.update(fell=fell, fall_time=fall_time, distance=float(np.linalg.norm(disp[:2])),
-               mean_speed=float(disp[0] / walked))
+    out.update(
+        fell=fell, fall_time=fall_time, distance=float(np.linalg.norm(disp[:2])), mean_speed=float(disp[0] / walked)
+    )
     return out
 
 
@@ -582,8 +600,7 @@ def test_sensors_read_the_plant(bruce):
     mujoco.mj_forward(plant.model, plant.data)
     R = plant.data.xmat[plant.base_body_id].reshape(3, 3)
     specific = R.T @ (plant.data.qacc[:3] - plant.model.opt.gravity)
-    np.testing.assert_allclose(MujocoSensors(plant, SensorNoiseConfig.ideal()).read().imu.accel, specific,
-                               atol=1e-6)
+    np.testing.assert_allclose(MujocoSensors(plant, SensorNoiseConfig.ideal()).read().imu.accel, specific, atol=1e-6)
     with pytest.raises(InputError, match="accel_noise"):
         SensorNoiseConfig(accel_noise=-1.0)
     with pytest.raises(InputError, match="gyro_bias"):
@@ -598,9 +615,15 @@ def test_mujoco_open_loop_velocity_rms():
     assert not out["fell"]
     rms, per_axis = velocity_rms(out)
     med = 1e6 * float(np.median(out["update_s"]))
-    LOGGER.info("open loop: velocity RMS %.4f m/s (x, y, z: %s), max tilt error %.4f rad, "
-                "update median %.0f us (controller tick median %.0f us)", rms, np.round(per_axis, 4),
-                out["tilt_err"].max(), med, 1e6 * float(np.median(out["tick_s"])))
+    LOGGER.info(
+        "open loop: velocity RMS %.4f m/s (x, y, z: %s), max tilt error %.4f rad, "
+        "update median %.0f us (controller tick median %.0f us)",
+        rms,
+        np.round(per_axis, 4),
+        out["tilt_err"].max(),
+        med,
+        1e6 * float(np.median(out["tick_s"])),
+    )
     assert rms < 0.05
     assert out["tilt_err"].max() < 0.05
 
@@ -620,17 +643,23 @@ def test_mujoco_closed_loop_walks_10s():
     out = simulate(10.0, feed="kf")
     assert not out["fell"]
     rms, per_axis = velocity_rms(out)
-    LOGGER.info("closed loop (10 s): velocity RMS %.4f m/s (%s), mean speed %.3f m/s", rms,
-                np.round(per_axis, 4), out["mean_speed"])
+    LOGGER.info(
+        "closed loop (10 s): velocity RMS %.4f m/s (%s), mean speed %.3f m/s",
+        rms,
+        np.round(per_axis, 4),
+        out["mean_speed"],
+    )
     assert rms < 0.05
     assert 0.1 < out["mean_speed"] < 0.3
 
 
 def _rank(results):
     """Controllers from worst to best: a fall is worse than none, an earlier fall worse than a later one."""
+
     def score(name):
         r = results[name]
         return (not r["fell"], r["fall_time"] if r["fell"] else r["distance"])
+
     return sorted(results, key=score)
 
 
@@ -642,7 +671,13 @@ def test_swing_push_ordering_with_the_estimator():
     for feed in ("truth", "kf"):
         res = {m: simulate(8.0, mode=m, feed=feed, push=push) for m in ("standard", "com", "proposed")}
         for m, r in res.items():
-            LOGGER.info("swing-push %s %s: fell=%s fall_time=%s distance=%.3f", feed, m, r["fell"],
-                        r["fall_time"], r["distance"])
+            LOGGER.info(
+                "swing-push %s %s: fell=%s fall_time=%s distance=%.3f",
+                feed,
+                m,
+                r["fell"],
+                r["fall_time"],
+                r["distance"],
+            )
         results[feed] = _rank(res)
     assert results["kf"] == results["truth"]

@@ -58,6 +58,7 @@ def _solve_spd(S: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, int]:
     _, X, info = dposv(S, B)
     return X, info
 
+
 #: State slices.
 P_IDX = slice(0, 3)
 V_IDX = slice(3, 6)
@@ -101,8 +102,14 @@ class BaseKalmanFilterConfig:
 
     def __post_init__(self):
         for name in (
-            "accel_noise", "bias_noise", "contact_noise", "kinematics_position_noise",
-            "kinematics_velocity_noise", "initial_position_std", "initial_velocity_std", "initial_bias_std",
+            "accel_noise",
+            "bias_noise",
+            "contact_noise",
+            "kinematics_position_noise",
+            "kinematics_velocity_noise",
+            "initial_position_std",
+            "initial_velocity_std",
+            "initial_bias_std",
             "gravity",
         ):
             check_positive(getattr(self, name), name)
@@ -184,12 +191,14 @@ class BaseKalmanFilter:
             if cp.shape != (N_FEET, 3) or not np.isfinite(cp).all():
                 raise InputError(f"contact_points has shape {cp.shape} but should be finite (2, 3)")
             x[9:15] = cp.reshape(-1)
-        diag = np.concatenate([
-            np.full(3, cfg.initial_position_std**2),
-            np.full(3, cfg.initial_velocity_std**2),
-            np.full(3, cfg.initial_bias_std**2),
-            np.full(6, 1.0),
-        ])
+        diag = np.concatenate(
+            [
+                np.full(3, cfg.initial_position_std**2),
+                np.full(3, cfg.initial_velocity_std**2),
+                np.full(3, cfg.initial_bias_std**2),
+                np.full(6, 1.0),
+            ]
+        )
         self.P = np.diag(diag)
         self.in_contact[:] = False
 

@@ -47,8 +47,8 @@ class OrientationFilterConfig:
         max_bias: bound on each component of the estimated gyro bias [rad/s].
     """
 
-    kp: float = 0.5
-    ki: float = 0.02
+    kp: float = 0.2
+    ki: float = 0.01
     accel_gate: float = 2.0
     gravity: float = GRAVITY
     max_bias: float = 0.1
@@ -122,15 +122,19 @@ class OrientationFilter:
         cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
         cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
         # R = Rz(yaw) Ry(pitch) Rx(roll)
-        quat = np.array([
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy,
-        ])
+        quat = np.array(
+            [
+                sr * cp * cy - cr * sp * sy,
+                cr * sp * cy + sr * cp * sy,
+                cr * cp * sy - sr * sp * cy,
+                cr * cp * cy + sr * sp * sy,
+            ]
+        )
         self.reset(quat, self.gyro_bias)
 
-    def update(self, gyro, accel, dt: float, accel_world=None, correct: bool = True) -> np.ndarray:
+    def update(
+        self, gyro, accel, dt: float, accel_world=None, correct: bool = True, kp: float | None = None
+    ) -> np.ndarray:
         """One filter step (the equations of the module docstring).
 
         Args:
@@ -141,6 +145,8 @@ class OrientationFilter:
                 leg-kinematics velocity; if given, the gravity reference is ``a_m - R^T accel_world`` instead
                 of ``a_m`` (the correction then no longer mistakes walking accelerations for tilt).
             correct: False integrates the gyro alone (no gravity correction, no bias update).
+            kp: a gravity-correction gain for this step instead of ``config.kp`` (then no bias update), e.g. to
+                lock the tilt to a reference known to be good.
 
         Returns:
             The rotation matrix ``R`` (base to world), also in :attr:`R`.
@@ -161,18 +167,21 @@ class OrientationFilter:
             ax, ay, az = ax / an, ay / an, az / an
             ux, uy, uz = R[2].tolist()  # R^T e_z
             ex, ey, ez = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
-            if cfg.ki > 0.0:
+            if cfg.ki > 0.0 and kp is None:
                 lim, k = cfg.max_bias, cfg.ki * dt
                 bx, by, bz = self.gyro_bias.tolist()
-                self.gyro_bias = np.array([
-                    min(lim, max(-lim, bx - k * ex)),
-                    min(lim, max(-lim, by - k * ey)),
-                    min(lim, max(-lim, bz - k * ez)),
-                ])
+                self.gyro_bias = np.array(
+                    [
+                        min(lim, max(-lim, bx - k * ex)),
+                        min(lim, max(-lim, by - k * ey)),
+                        min(lim, max(-lim, bz - k * ez)),
+                    ]
+                )
         omega = g - self.gyro_bias
         self.omega = omega
         wx, wy, wz = omega.tolist()
-        wx, wy, wz = wx + cfg.kp * ex, wy + cfg.kp * ey, wz + cfg.kp * ez
+        k_p = cfg.kp if kp is None else kp
+        wx, wy, wz = wx + k_p * ex, wy + k_p * ey, wz + k_p * ez
         # q <- q (x) exp(omega dt / 2), exact for a constant rate over dt
         angle = math.sqrt(wx * wx + wy * wy + wz * wz) * dt
         if angle > 1e-12:
@@ -190,11 +199,13 @@ class OrientationFilter:
         n = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
         x, y, z, w = x * n, y * n, z * n, w * n
         self.quat = np.array([x, y, z, w])
-        self.R = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])
+        self.R = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
         return self.R
 
     def __repr__(self) -> str:

@@ -15,6 +15,10 @@ Pinocchio state ``(q, v)`` the controller takes instead of simulator truth:
 5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot (a velocity that fails
    the filter's chi-square gate is dropped for the tick).
 
+For ``gyro_calibration_time`` after :meth:`StateEstimator.reset` the robot is assumed to stand still on level
+ground: the tilt is locked to the ground plane seen by the legs and the IMU biases are set from the window's means
+(:meth:`StateEstimator._finish_calibration`).
+
 Output: ``q = [p, quat(R), q_j]``, ``v = [R^T v, omega, qdot_j]`` (base twist in the base frame, as
 :meth:`PinocchioRobot.update` expects). Joint angles and rates are passed through from the encoders.
 """
@@ -76,11 +80,15 @@ class StateEstimatorConfig:
             are not a stationary contact (0 disables it).
         gyro_calibration_time: for this long after :meth:`StateEstimator.reset` the robot is assumed still;
             the gyro bias is then set to the mean of the gyro over that window [s] (0 disables it).
-        accel_calibration: in that window also trust the orientation given to :meth:`StateEstimator.reset`
-            (e.g. from standing with both feet flat on level ground): the gyro is integrated without gravity
-            correction and the accelerometer bias is set to ``mean(a_m) - R_0^T g e_z``. Without it the bias
-            and a tilt error of ``b_a / g`` cannot be told apart (the filter would level itself on the biased
-            accelerometer).
+        calibration_settle: the first part of that window that is not used (the feet settle into the ground: the
+            soft contacts' toe and heel penetrations differ by a fraction of a millimetre, which turns the feet by
+            mrad) [s].
+        calibration_kp: gain [rad/s] that locks the tilt to the ground plane seen by the leg kinematics during
+            the window (both feet flat on level ground).
+        accel_calibration: at the end of that window also set the accelerometer bias from the ground plane
+            (``b_a = mean(a_m - g n) - R^T mean acceleration``, ``n`` the ground normal in the base frame). Without
+            it the bias and a tilt error of ``b_a / g`` cannot be told apart while walking (the attitude filter
+            would level itself on the biased accelerometer).
         accel_calibration_std: std of that bias estimate, its initial covariance in the filter [m/s^2].
     """
 
@@ -93,6 +101,8 @@ class StateEstimatorConfig:
     aided_gravity: bool = True
     gyro_calibration_time: float = 0.4
     contact_debounce: float = 0.01
+    calibration_settle: float = 0.1
+    calibration_kp: float = 10.0
     accel_calibration: bool = True
     accel_calibration_std: float = 0.02
 
@@ -103,6 +113,11 @@ class StateEstimatorConfig:
         if not (self.use_switches or self.use_gait):
             raise InputError("use_switches and use_gait are both False: no contact source")
         check_positive(self.accel_calibration_std, "accel_calibration_std")
+        if not (0.0 <= self.calibration_settle < self.gyro_calibration_time or self.gyro_calibration_time == 0):
+            raise InputError(
+                f"calibration_settle={self.calibration_settle} must be in [0, gyro_calibration_time="
+                f"{self.gyro_calibration_time})"
+            )
         if not (math.isfinite(self.contact_debounce) and self.contact_debounce >= 0):
             raise InputError(f"contact_debounce={self.contact_debounce} must be finite and >= 0")
         if int(self.min_switches) < 1:
@@ -148,7 +163,9 @@ class StateEstimator:
         self._calib_sum = np.zeros(3)
         self._calib_accel_sum = np.zeros(3)
         self._calib_n = 0
-        self._R_reset = np.eye(3)
+        self._calib_v0 = np.zeros(3)
+        self._calib_elapsed = 0.0
+        self._zero3 = np.zeros(3)
         self._bias_anchored = False
         self._W = np.zeros((N_FEET, self.n_points))
         self._pattern: tuple = (None, None)
@@ -174,7 +191,7 @@ class StateEstimator:
         self._calib_sum = np.zeros(3)
         self._calib_accel_sum = np.zeros(3)
         self._calib_n = 0
-        self._R_reset = R.copy()
+        self._calib_v0 = self.kf.velocity.copy()
         self._bias_anchored = accel_bias is not None
         self.contact[:] = False
         self._pattern = (None, None)
@@ -218,26 +235,34 @@ class StateEstimator:
 
         calibrating = self._calib_left > 0
         if calibrating:
-            # Still-stand calibration. The means are applied only at the end of the window: a running mean fed
-            # back through the controller would hide the robot's own motion from it and be learnt as bias.
-            self._calib_n += 1
-            self._calib_sum += imu.gyro
-            self._calib_accel_sum += imu.accel
+            # Still-stand calibration window (see _finish_calibration): the tilt is locked to the ground plane
+            # seen by the leg kinematics, so a controller that levels the estimated base does not follow the
+            # uncalibrated gyro's drift; the gyro's mean over the window is taken as its bias.
             self._calib_left -= dt
-            if self._calib_left <= 0:
-                self._finish_calibration()
-        accel_world = None
-        if cfg.aided_gravity:
-            accel_world = (self.kf.velocity - self._v_prev) / dt
-            self._v_prev[:] = self.kf.velocity
-        # Gravity reference: the specific force (less the base acceleration), and less the estimated accelerometer
-        # bias once a calibration has anchored it (before, the filter's bias would absorb any tilt error).
-        correct = not (calibrating and cfg.accel_calibration)
-        accel = imu.accel - self.kf.accel_bias if self._bias_anchored else imu.accel
-        R = self.orientation.update(imu.gyro, accel, dt, accel_world, correct)
-        omega = self.orientation.omega
+            self._calib_elapsed += dt
+            r0, _ = self.kinematics.compute(enc.position, enc.velocity, self._zero3)
+            up = _ground_normal(r0)
+            accumulate = self._calib_elapsed > cfg.calibration_settle + 1e-9
+            if accumulate:
+                self._calib_n += 1
+                self._calib_sum += imu.gyro
+                self._calib_accel_sum += imu.accel - cfg.kf.gravity * up
+            R = self.orientation.update(imu.gyro, up, dt, None, kp=cfg.calibration_kp)
+            omega = self.orientation.omega
+        else:
+            accel_world = None
+            if cfg.aided_gravity:
+                accel_world = (self.kf.velocity - self._v_prev) / dt
+            # Gravity reference: the specific force (less the base acceleration), and less the estimated
+            # accelerometer bias once a calibration has anchored it (before, the bias would absorb tilt errors).
+            accel = imu.accel - self.kf.accel_bias if self._bias_anchored else imu.accel
+            R = self.orientation.update(imu.gyro, accel, dt, accel_world)
+            omega = self.orientation.omega
+        self._v_prev[:] = self.kf.velocity
         self.kf.predict(R, imu.accel, dt)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
+        if calibrating and accumulate and self._calib_n == 1:
+            self._calib_v0 = self.kf.velocity.copy()
 
         contact, W, pattern = self._contact_model(switches, stance)
         if cfg.use_switches and cfg.contact_debounce > 0:
@@ -245,8 +270,10 @@ class StateEstimator:
             pressed = self._pressed_model(switches)
             for foot in range(N_FEET):
                 self._pressed_for[foot] = self._pressed_for[foot] + dt if pressed[foot] else 0.0
-            if contact[0] and self._pressed_for[0] < cfg.contact_debounce - 1e-9 or (
-                contact[1] and self._pressed_for[1] < cfg.contact_debounce - 1e-9
+            if (
+                contact[0]
+                and self._pressed_for[0] < cfg.contact_debounce - 1e-9
+                or (contact[1] and self._pressed_for[1] < cfg.contact_debounce - 1e-9)
             ):
                 contact = contact & (np.array(self._pressed_for) >= cfg.contact_debounce - 1e-9)
         pts = W @ r
@@ -259,6 +286,8 @@ class StateEstimator:
         self._W, self._pattern = W, pattern
         self.kf.correct(contact, rel_pos, vel_meas)
         self.contact[:] = contact
+        if calibrating and self._calib_left <= 0 and self._calib_n > 0:
+            self._finish_calibration()
 
         q, v = self.q, self.v
         q[:3] = self.kf.position
@@ -271,18 +300,25 @@ class StateEstimator:
         return q.copy(), v.copy()
 
     def _finish_calibration(self) -> None:
-        """End of the still window: set the IMU biases from the window's means.
+        """End of the still window (its used part of length ``T``): set the IMU biases.
 
-        Gyro bias = mean gyro; accelerometer bias = mean specific force less the gravity seen in the orientation
-        given to :meth:`reset`, ``b_a = mean(a_m) - R_0^T g e_z``.
+        During the window the tilt estimate was locked (gain ``calibration_kp``) to the ground plane through the
+        contact points seen from the base (both feet flat on level ground: its normal is ``R^T e_z``), so the
+        robot, held level by the controller, did not turn with the gyro's drift. Then
+
+        * gyro bias ``b_g = mean(omega_m)`` (roll and pitch; yaw, which the ground plane does not fix, follows the
+          gyro, so its mean holds little of the bias);
+        * accelerometer bias ``b_a = mean(a_m - g n) - R^T dv / T`` with ``n`` the ground normal and ``dv`` the
+          filter's (kinematics-corrected) velocity change over the window.
         """
         cfg = self.config
         n = max(1, self._calib_n)
+        T = n * cfg.dt
         self.orientation.gyro_bias = self._calib_sum / n
         if cfg.accel_calibration:
-            up = self._R_reset[2] * cfg.kf.gravity  # R_0^T (0, 0, g)
             kf = self.kf
-            kf.x[6:9] = self._calib_accel_sum / n - up
+            mean_acc = (kf.velocity - self._calib_v0) / T
+            kf.x[6:9] = self._calib_accel_sum / n - self.orientation.R.T @ mean_acc
             kf.P[6:9, :] = 0.0
             kf.P[:, 6:9] = 0.0
             kf.P[6:9, 6:9] = cfg.accel_calibration_std**2 * np.eye(3)
@@ -335,6 +371,13 @@ class StateEstimator:
 
     def __repr__(self) -> str:
         return f"StateEstimator(config={self.config!r}, kinematics={self.kinematics!r})"
+
+
+def _ground_normal(points: np.ndarray) -> np.ndarray:
+    """Unit normal of the least-squares plane through contact points (base frame), pointing to the base."""
+    centred = points - points.mean(axis=0)
+    normal = np.linalg.svd(centred)[2][-1]
+    return normal if normal @ points.mean(axis=0) < 0 else -normal
 
 
 def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:

@@ -68,8 +68,7 @@ class SensorNoiseConfig:
     joint_velocity_suffix: str = "_vel"
 
     def __post_init__(self):
-        for name in ("gyro_noise", "accel_noise", "joint_position_noise", "joint_velocity_noise",
-                     "touch_threshold"):
+        for name in ("gyro_noise", "accel_noise", "joint_position_noise", "joint_velocity_noise", "touch_threshold"):
             val = float(getattr(self, name))
             if not (math.isfinite(val) and val >= 0.0):
                 raise InputError(f"{name}={val} but must be finite and >= 0")
@@ -80,9 +79,12 @@ class SensorNoiseConfig:
     def ideal(cls, **overrides) -> SensorNoiseConfig:
         """No noise and no bias (keyword overrides of any field)."""
         fields = {
-            "gyro_noise": 0.0, "gyro_bias": (0.0, 0.0, 0.0),
-            "accel_noise": 0.0, "accel_bias": (0.0, 0.0, 0.0),
-            "joint_position_noise": 0.0, "joint_velocity_noise": 0.0,
+            "gyro_noise": 0.0,
+            "gyro_bias": (0.0, 0.0, 0.0),
+            "accel_noise": 0.0,
+            "accel_bias": (0.0, 0.0, 0.0),
+            "joint_position_noise": 0.0,
+            "joint_velocity_noise": 0.0,
         }
         fields.update(overrides)
         return cls(**fields)
