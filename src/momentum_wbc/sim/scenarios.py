@@ -6,7 +6,9 @@
 * ``complex`` (sec. 4.2.2): 5 mm and 10 mm boards plus 10 N on the torso for 0.7 s;
 * ``observer-order`` (sec. 4.1, Fig. 3): see :mod:`momentum_wbc.sim.order`.
 
-Physics at 1 kHz, control at 500 Hz (two physics steps per tick), base state from simulator truth.
+Physics at 1 kHz, control at 500 Hz (two physics steps per tick). The controller's base state is simulator
+truth (``estimator="truth"``) or the IMU + leg-kinematics estimate from noisy simulated sensors
+(``estimator="kf"``, :mod:`momentum_wbc.estimation`); logs and metrics are from simulator truth either way.
 """
 
 from __future__ import annotations
@@ -21,14 +23,17 @@ import numpy as np
 
 from .. import load_robot
 from ..controller import BipedController, ControllerConfig
+from ..estimation import LegKinematics, StateEstimator, StateEstimatorConfig, stance_schedule
 from ..exceptions import InputError
 from ..model.base import FEET
 from .plant import MujocoPlant
+from .sensors import MujocoSensors, SensorNoiseConfig
 from .terrain import TerrainConfig, make_boards
 
 LOGGER = logging.getLogger(__name__)
 
 SCENARIOS = ("walk", "swing-push", "terrain", "complex", "observer-order")
+ESTIMATORS = ("truth", "kf")
 PUSH_BODIES = ("swing_foot", "torso")
 
 
@@ -70,6 +75,10 @@ class ScenarioConfig:
         terrain: board terrain, or None.
         controller_config: controller configuration (None: defaults).
         physics_dt: physics step [s].
+        estimator: the controller's base state: ``"truth"`` (simulator) or ``"kf"`` (the estimator on the
+            simulated sensors; the logs and the summary stay on simulator truth).
+        sensor_noise: noise and bias of the simulated sensors for ``"kf"`` (None: the defaults, seeded by ``seed``).
+        estimator_config: estimator configuration for ``"kf"`` (None: defaults at the control period).
     """
 
     scenario: str = "walk"
@@ -84,6 +93,9 @@ class ScenarioConfig:
     terrain: TerrainConfig | None = None
     controller_config: ControllerConfig | None = None
     physics_dt: float = 0.001
+    estimator: str = "truth"
+    sensor_noise: SensorNoiseConfig | None = None
+    estimator_config: StateEstimatorConfig | None = None
 
 
 def scenario_defaults(name: str, **overrides) -> ScenarioConfig:
@@ -137,6 +149,8 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         raise InputError(f"push.body={config.push.body!r} but must be one of {PUSH_BODIES}")
     if not (config.duration > 0 and math.isfinite(config.duration)):
         raise InputError(f"duration={config.duration} must be finite and > 0")
+    if config.estimator not in ESTIMATORS:
+        raise InputError(f"estimator={config.estimator!r} but must be one of {ESTIMATORS}")
     robot = load_robot(config.robot)
     boards = make_boards(config.terrain, config.seed) if config.terrain is not None else None
     plant = MujocoPlant(robot, boards=boards, timestep=config.physics_dt)
@@ -144,6 +158,13 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     ctl = BipedController(robot, mode=config.controller, config=ccfg)
     q0 = robot.stand_configuration()
     plant.reset(q0)
+    estimator = sensors = None
+    truth = robot  # the model the logs and metrics read: simulator truth
+    if config.estimator == "kf":
+        sensors = MujocoSensors(plant, config.sensor_noise or SensorNoiseConfig(seed=config.seed))
+        estimator = StateEstimator(LegKinematics(robot), config.estimator_config or StateEstimatorConfig(dt=ccfg.dt))
+        estimator.reset(q0)
+        truth = load_robot(config.robot)
     n_sub = max(1, int(round(ccfg.dt / config.physics_dt)))
     n_ticks = int(round(config.duration / ccfg.dt))
     push = config.push
@@ -175,6 +196,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         "T": (),
         "target": (2,),
         "tick_s": (),
+        "base_vel_err": (3,),
         "base_rpy": (3,),
         "qpos": (plant.model.nq,),
     }
@@ -187,14 +209,11 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     for k in range(n_ticks):
         t = plant.time
         q, v = plant.state()
+        q_true, v_true = q, v
         contacts = plant.contacts()
         if t >= config.walk_start and not ctl.gait.walking:
             ctl.start_walking(t)
-        ramp = (
-            0.0
-            if t < config.walk_start
-            else min(1.0, (t - config.walk_start) / max(config.command_ramp, 1e-9))
-        )
+        ramp = 0.0 if t < config.walk_start else min(1.0, (t - config.walk_start) / max(config.command_ramp, 1e-9))
         cmd = tuple(ramp * c for c in config.command)
 
         # --- push schedule
@@ -213,36 +232,38 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                     plant.set_push(push_body, np.asarray(push.force), point_local=center)
             elif push_active:
                 ended = t - push_t0 >= push.duration
-                if (
-                    push.body == "swing_foot"
-                    and push.release_on_touchdown
-                    and ctl.gait.stance_side == "right"
-                ):
+                if push.body == "swing_foot" and push.release_on_touchdown and ctl.gait.stance_side == "right":
                     ended = True
                 if ended:
                     plant.clear_push()
                     push_active, push_done = False, True
 
         tw = time.perf_counter()
+        if estimator is not None:  # the estimator's time counts in the control tick
+            q, v = estimator.update(sensors.read(), stance_schedule(ctl.gait.walking, ctl.gait.stance_side))
         tau, _, _, info = ctl.step(t, q, v, contacts, cmd)
         tick = time.perf_counter() - tw
         plant.step(tau, n_sub)
+        if estimator is not None:
+            truth.update(q_true, v_true)
+            log["base_vel_err"][k] = estimator.velocity_world - truth.R_base @ v_true[:3]
 
-        R = robot.R_base
+        R = truth.R_base
         log["t"][k] = t
         log["phase"][k] = info["phase"]
         log["stance"][k] = 0 if ctl.gait.stance_side == "right" else 1
-        log["com"][k] = robot.com
+        log["com"][k] = truth.com
         log["com_ref"][k] = info["com_ref"].pos
-        log["vcom"][k] = robot.vcom
-        log["dcm"][k] = robot.com[:2] + robot.vcom[:2] / ctl.omega
-        log["foot_r"][k] = robot.foot_pos[0]
-        log["foot_l"][k] = robot.foot_pos[1]
+        log["vcom"][k] = truth.vcom
+        log["dcm"][k] = truth.com[:2] + truth.vcom[:2] / ctl.omega
+        log["foot_r"][k] = truth.foot_pos[0]
+        log["foot_l"][k] = truth.foot_pos[1]
         if info["swing_ref"] is not None and ctl.gait.walking:
             sw = 1 - FEET.index(ctl.gait.stance_side)
             ref = ctl.swing.evaluate(t)[0]
             log["swing_ref"][k] = ref
             if t - ctl.gait.step_start > 1e-9:
+                # in the controller's frame, where the reference lives
                 log["swing_err"][k] = float(np.linalg.norm(robot.foot_pos[sw] - ref))
         log["push_force"][k] = plant.applied_force
         log["push_on"][k] = float(push_active)
@@ -264,8 +285,8 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         log["base_rpy"][k] = _rpy(R)
         log["qpos"][k] = plant.data.qpos
         if x_start is None and t >= config.walk_start:
-            x_start = robot.com.copy()
-        if robot.com[2] - robot.point_pos[:, 2].min() < 0.22 or _tilt(R) > 1.0:
+            x_start = truth.com.copy()
+        if truth.com[2] - truth.point_pos[:, 2].min() < 0.22 or _tilt(R) > 1.0:
             fell, fall_time = True, t
             k_end = k + 1
             break
