@@ -232,12 +232,29 @@ class PinocchioRobot:
         self._avp = np.zeros((2, 3 * n_p))  # the same at the points (linear parts, LOCAL_WORLD_ALIGNED)
         self._drift_tmp = np.zeros(3 * n_p)
         self._all_terms_complete = self._check_all_terms()
-        # Views of Pinocchio's result buffers (valid for the life of self.data: Pinocchio never reallocates them).
+        self._bind_data_views()
+
+    _DATA_VIEWS = ("_d_M", "_d_nle", "_d_g", "_d_com", "_d_vcom", "_d_hg", "_d_R", "_d_Ag3", "_d_dAg3")
+
+    def _bind_data_views(self) -> None:
+        """Views of Pinocchio's result buffers in ``self.data`` (Pinocchio never reallocates them)."""
         data = self.data
         self._d_M, self._d_nle, self._d_g = data.M, data.nle, data.g
         self._d_com, self._d_vcom, self._d_hg = data.com[0], data.vcom[0], data.hg.vector
         self._d_R = data.oMi[1].rotation
         self._d_Ag3, self._d_dAg3 = data.Ag[:3], data.dAg[:3]
+
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy state without the views into ``self.data`` (a copy would detach them)."""
+        state = self.__dict__.copy()
+        for key in self._DATA_VIEWS:
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore the state and bind the views to the restored ``self.data``."""
+        self.__dict__.update(state)
+        self._bind_data_views()
 
     def _check_all_terms(self) -> bool:
         """Whether ``computeAllTerms`` alone gives ``dAg`` and the zero-acceleration joint accelerations.

@@ -145,12 +145,17 @@ class WeightedWBC:
         self._b_task = np.zeros(m)
         self._WA = np.zeros((m, self.n))
         self._wb = np.zeros(m)
-        self._A_com = self._A_task[:6, self.i_f :].reshape(6, self.n_p, 3)
+        self._A_com = self._A_task[:6, self.i_f :].reshape(6, self.n_p, 3)  # a view (rebound in __setstate__)
         self._swing_all = np.concatenate(self._swing_index)
         self._weights_cache: dict[tuple, np.ndarray] = {}
         self._err = np.empty(6)
         self._derr = np.empty(6)
         self._acc = np.empty(6)
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore a pickled or deep-copied WBC: the CoM block is a view of the task matrix."""
+        self.__dict__.update(state)
+        self._A_com = self._A_task[:6, self.i_f :].reshape(6, self.n_p, 3)
 
     # ------------------------------------------------------------------ references
     def desired_com_wrench(self, ref: CoMReference) -> np.ndarray:
