@@ -149,6 +149,13 @@ class BipedController:
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
         self._initialized = False
+        # Constants of the hot path: contact-point offsets (foot frame) per foot, the contact-point centre of a
+        # foot (foot frame) and the stance masks.
+        offsets = np.array([c.offset for c in robot.config.contact_points], dtype=float).reshape(-1, 3)
+        self._foot_offsets = [offsets[idx] for idx in robot.foot_point_index]
+        idx0 = robot.foot_point_index[0]
+        self._foot_center_offset = np.mean([robot.config.contact_points[k].offset for k in idx0], axis=0)
+        self._stance_masks = [robot.point_foot == foot for foot in range(len(FEET))]
         self.ticks = 0
         self.qp_failures = 0
         self.last_plan = None
@@ -195,9 +202,8 @@ class BipedController:
 
     def _foot_target(self) -> np.ndarray:
         """Foot-frame target such that the foot's contact-point centre lands on the planned foothold."""
-        g, robot = self.gait, self.robot
-        idx = robot.foot_point_index[0]
-        center = np.mean([robot.config.contact_points[k].offset for k in idx], axis=0)
+        g = self.gait
+        center = self._foot_center_offset
         target = np.array([g.target[0], g.target[1], g.stance_anchor[2] - center[2]])
         target[:2] -= (_rotz(g.target_yaw) @ center)[:2]
         return target
@@ -242,7 +248,15 @@ class BipedController:
         contacts = np.asarray(contacts, dtype=bool)
         if contacts.shape != (robot.n_points,):
             raise InputError(f"contacts has shape {contacts.shape} but the robot has {robot.n_points} points")
-        cmd = tuple(float(c) for c in as_vector(command, "command", 3))
+        if (
+            type(command) is tuple
+            and len(command) == 3
+            and all(type(c) is float or type(c) is int for c in command)
+            and all(math.isfinite(c) for c in command)
+        ):
+            cmd = tuple(float(c) for c in command)  # the common case, same values as the checked path
+        else:
+            cmd = tuple(float(c) for c in as_vector(command, "command", 3))
         if not self._initialized:
             self._initialized = True
             self._stand_center = robot.point_pos.mean(axis=0)
@@ -282,22 +296,33 @@ class BipedController:
                 g.target_yaw = float(plan.yaws[0])
             plan_time = time.perf_counter() - tp
             Rz = _rotz(g.target_yaw)
-            self.swing.replan(t, self._foot_target(), g.step_start + g.T)
-            pos, vel, acc = self.swing.evaluate(t)
+            # The internal, unchecked re-plan: the target is built here from finite planner output (checked
+            # below, as the public replan() would), the times are floats.
+            foot_target = self._foot_target()
+            if not np.isfinite(foot_target).all():
+                raise InputError(f"target contains NaN or inf: {foot_target}")
+            swing = self.swing
+            t = float(t)
+            swing._replan(t, foot_target, float(g.step_start + g.T))
+            pos, vel, acc = swing._eval(t)
+            pos = np.array(pos)
             n_p = robot.n_points
             pr, vr, ar = np.zeros((n_p, 3)), np.zeros((n_p, 3)), np.zeros((n_p, 3))
-            for k in robot.foot_point_index[sw]:
-                off = Rz @ np.asarray(robot.config.contact_points[k].offset)
-                pr[k] = pos + off
-                vr[k] = vel
-                ar[k] = acc
+            idx = robot.foot_point_index[sw]
+            for row, off in zip(idx.tolist(), self._foot_offsets[sw], strict=True):
+                pr[row] = pos + Rz @ off
+            vr[idx] = vel
+            ar[idx] = acc
             swing_ref = (pr, vr, ar)
-            stance_mask = robot.point_foot == st
+            stance_mask = self._stance_masks[st].copy()
             cop = g.stance_anchor
+            com, vcom = robot.com, robot.vcom
+            cx, cy = float(com[0]), float(com[1])
+            w2 = self.omega**2
             com_ref = CoMReference(
-                pos=np.array([robot.com[0], robot.com[1], cop[2] + cfg.com_height]),
-                vel=np.array([robot.vcom[0], robot.vcom[1], 0.0]),
-                acc=np.array([*(self.omega**2 * (robot.com[:2] - cop[:2])), 0.0]),
+                pos=np.array([cx, cy, cop[2] + cfg.com_height]),
+                vel=np.array([vcom[0], vcom[1], 0.0]),
+                acc=np.array([w2 * (cx - cop[0]), w2 * (cy - cop[1]), 0.0]),
                 rot=_rotz(g.heading),
             )
             info_phase = 1 if g.stance_side == "right" else 2

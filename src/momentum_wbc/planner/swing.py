@@ -203,7 +203,7 @@ class SwingTrajectory:
             raise InputError(f"t_touchdown={t_td} but must be later than the lift-off time t={t}")
         self.t_liftoff = t
         self.z_liftoff = float(pos[2])
-        self._plan(t, (pos, vel, acc), as_vector(target, "target", 3), t_td)
+        self._plan(t, (pos.tolist(), vel.tolist(), acc.tolist()), as_vector(target, "target", 3), t_td)
 
     def replan(self, t: float, target, t_touchdown: float, state=None) -> bool:
         """Re-plan towards a new target and touchdown time from the reference state at ``t`` (C2).
@@ -227,40 +227,59 @@ class SwingTrajectory:
         t = _time(t, "t")
         tgt = as_vector(target, "target", 3)
         t_td = _time(t_touchdown, "t_touchdown")
+        if state is None:
+            return self._replan(t, tgt, t_td)
         cutoff = self.config.replan_cutoff
         if t >= self.t_touchdown - cutoff or t >= t_td - cutoff or t_td <= t:
             return False
-        if state is None:
-            start = self.evaluate(t)
-        else:
-            start = tuple(
-                as_vector(v, name, 3)
-                for v, name in zip(state, ("position", "velocity", "acceleration"), strict=True)
-            )
+        start = tuple(
+            as_vector(v, name, 3).tolist()
+            for v, name in zip(state, ("position", "velocity", "acceleration"), strict=True)
+        )
         self._plan(t, start, tgt, t_td)
         return True
 
+    def _replan(self, t: float, target: np.ndarray, t_td: float) -> bool:
+        """:meth:`replan` from the reference's own state without the input checks (internal hot path).
+
+        ``t`` and ``t_td`` are floats, ``target`` a finite float array of shape (3,) (the caller's duty).
+        """
+        cutoff = self.config.replan_cutoff
+        if t >= self.t_touchdown - cutoff or t >= t_td - cutoff or t_td <= t:
+            return False
+        self._plan(t, self._eval(t), target, t_td)
+        return True
+
     def _plan(self, t: float, start, target: np.ndarray, t_td: float) -> None:
+        """Plan from ``start = (pos, vel, acc)``, each a sequence of 3 floats, to ``target`` at ``t_td``."""
         cfg = self.config
-        pos, vel, acc = start
-        v_td = np.asarray(cfg.touchdown_velocity, dtype=float)
+        (px, py, pz), (vx, vy, vz), (ax, ay, az) = start
+        vtx, vty, vtz = (float(v) for v in cfg.touchdown_velocity)
+        tx, ty, tz = target.tolist()
         self.t_touchdown = t_td
         self.target = target.copy()
-        self._xy = Quintic(t, t_td - t, (pos[:2], vel[:2], acc[:2]), (target[:2], v_td[:2], np.zeros(2)))
+        dur = t_td - t
+        self._xy = _Seg(t, dur, ((px, vx, ax, tx, vtx, 0.0), (py, vy, ay, ty, vty, 0.0)))
         t_apex = self.t_apex
-        z_apex = max(self.z_liftoff, float(target[2])) + cfg.apex_height
-        z_end = (np.array([target[2]]), v_td[2:], np.zeros(1))
+        z_apex = max(self.z_liftoff, tz) + cfg.apex_height
         if t_apex - t >= cfg.min_segment_time:
             d_up, d_down = t_apex - t, t_td - t_apex
-            rise = max(z_apex - float(pos[2]), 0.0)
-            fall = z_apex - float(target[2])
+            rise = max(z_apex - pz, 0.0)
+            fall = z_apex - tz
             a_apex = -6.0 * min(rise / d_up**2, fall / d_down**2)
-            apex = (np.array([z_apex]), np.zeros(1), np.array([a_apex]))
-            self._z_up = Quintic(t, d_up, (pos[2:], vel[2:], acc[2:]), apex)
-            self._z_down = Quintic(t_apex, d_down, apex, z_end)
+            self._z_up = _Seg(t, d_up, ((pz, vz, az, z_apex, 0.0, a_apex),))
+            self._z_down = _Seg(t_apex, d_down, ((z_apex, 0.0, a_apex, tz, vtz, 0.0),))
         else:
             self._z_up = None
-            self._z_down = Quintic(t, t_td - t, (pos[2:], vel[2:], acc[2:]), z_end)
+            self._z_down = _Seg(t, dur, ((pz, vz, az, tz, vtz, 0.0),))
+
+    def _eval(self, t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """:meth:`evaluate` as tuples of floats (``t`` a float, :meth:`start` called)."""
+        (px, py), (vx, vy), (ax, ay) = self._xy.evaluate(t)
+        up = self._z_up
+        seg = up if up is not None and t < up.t_end else self._z_down
+        (pz,), (vz,), (az,) = seg.evaluate(t)
+        return (px, py, pz), (vx, vy, vz), (ax, ay, az)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Reference position, velocity and acceleration at ``t`` [s], each shape (3,), world frame.
@@ -270,10 +289,68 @@ class SwingTrajectory:
         """
         if self._xy is None or self._z_down is None:
             raise InputError("evaluate() called before start(): no swing trajectory")
-        pxy, vxy, axy = self._xy.evaluate(t)
-        seg = self._z_up if self._z_up is not None and t < self._z_up.t_end else self._z_down
-        pz, vz, az = seg.evaluate(t)
-        return np.concatenate([pxy, pz]), np.concatenate([vxy, vz]), np.concatenate([axy, az])
+        pos, vel, acc = self._eval(float(t))
+        return np.array(pos), np.array(vel), np.array(acc)
+
+
+class _Seg:
+    """Float-only form of :class:`Quintic` for a few coordinates (the swing's per-tick re-plan).
+
+    Same operations in the same order as :func:`quintic_coefficients` and :meth:`Quintic.evaluate`, on Python
+    floats instead of arrays of shape (d,): the results are bit-identical.
+
+    Args:
+        t_start: start time [s].
+        duration: length [s], > 0 (not checked: the callers guarantee it).
+        bc: per coordinate ``(p0, v0, a0, p1, v1, a1)``.
+    """
+
+    __slots__ = ("bc", "coeffs", "duration", "t_start")
+
+    def __init__(self, t_start: float, duration: float, bc):
+        self.t_start = t_start
+        self.duration = dur = duration
+        d2, d3, d4, d5 = dur**2, dur**3, dur**4, dur**5
+        coeffs = []
+        for p0, v0, a0, p1, v1, a1 in bc:
+            dp = p1 - p0 - v0 * dur - 0.5 * a0 * d2
+            dv = v1 - v0 - a0 * dur
+            da = a1 - a0
+            c3 = (10.0 * dp - 4.0 * dv * dur + 0.5 * da * d2) / d3
+            c4 = (-15.0 * dp + 7.0 * dv * dur - da * d2) / d4
+            c5 = (6.0 * dp - 3.0 * dv * dur + 0.5 * da * d2) / d5
+            coeffs.append((p0, v0, 0.5 * a0, c3, c4, c5))
+        self.coeffs = coeffs
+        self.bc = bc
+
+    @property
+    def t_end(self) -> float:
+        return self.t_start + self.duration
+
+    def evaluate(self, t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """Per-coordinate position, velocity, acceleration at ``t`` (as :meth:`Quintic.evaluate`)."""
+        tau = t - self.t_start
+        if tau > self.duration:
+            dt = tau - self.duration
+            ends = [b[3:] for b in self.bc]
+            return (
+                tuple(p1 + dt * (v1 + 0.5 * dt * a1) for p1, v1, a1 in ends),
+                tuple(v1 + dt * a1 for _, v1, a1 in ends),
+                tuple(a1 for _, _, a1 in ends),
+            )
+        if tau < 0.0:
+            starts = [b[:3] for b in self.bc]
+            return (
+                tuple(p0 + tau * (v0 + 0.5 * tau * a0) for p0, v0, a0 in starts),
+                tuple(v0 + tau * a0 for _, v0, a0 in starts),
+                tuple(a0 for _, _, a0 in starts),
+            )
+        pos, vel, acc = [], [], []
+        for c0, c1, c2, c3, c4, c5 in self.coeffs:
+            pos.append(c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5)))))
+            vel.append(c1 + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5))))
+            acc.append(2.0 * c2 + tau * (6.0 * c3 + tau * (12.0 * c4 + tau * 20.0 * c5)))
+        return pos, vel, acc
 
 
 def _time(value, name: str) -> float:

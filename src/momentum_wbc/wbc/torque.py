@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..qp import QPSolver
@@ -25,6 +27,8 @@ class TorqueLimiter:
         self.G = None if coupled is None else np.asarray(coupled[0], dtype=float)
         self.h = None if coupled is None else np.asarray(coupled[1], dtype=float)
         self.n_projections = 0
+        self._neg_tau_max = -self.tau_max
+        self._h_tol = None if self.h is None else self.h + 1e-9
         self._qp = None
         if self.G is not None:
             n = self.tau_max.size
@@ -37,9 +41,14 @@ class TorqueLimiter:
 
     def __call__(self, tau: np.ndarray) -> np.ndarray:
         """The limited torque (finite input assumed; NaN is mapped to 0 as a last guard)."""
-        tau = np.where(np.isfinite(tau), tau, 0.0)
-        out = np.clip(tau, -self.tau_max, self.tau_max)
-        if self.G is None or np.all(self.G @ out <= self.h + 1e-9):
+        tau = np.asarray(tau, dtype=float)
+        # tau . tau is finite only if every entry is (NaN and inf propagate); if not (or on overflow), the
+        # element-wise guard below gives the same result as always.
+        if not (tau.ndim == 1 and math.isfinite(tau @ tau)):
+            tau = np.where(np.isfinite(tau), tau, 0.0)
+        # np.clip(tau, -tau_max, tau_max) for finite tau, without its overhead.
+        out = np.minimum(np.maximum(tau, self._neg_tau_max), self.tau_max)
+        if self.G is None or (self.G @ out <= self._h_tol).all():
             return out
         self._qp.q[:] = -tau
         res = self._qp.solve()
