@@ -151,10 +151,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     print(f"solver={args.solver} ticks={args.ticks}")
-    print(
-        f"{'N_s':>3} {'n_var':>5} {'median_us':>10} {'p99_us':>8} {'qp_median_us':>12} "
-        f"{'base_us':>8} {'ratio':>6}"
-    )
+    print(f"{'N_s':>3} {'n_var':>5} {'median_us':>10} {'p99_us':>8} {'qp_median_us':>12} {'base_us':>8} {'ratio':>6}")
     for horizon in range(1, 6):
         cfg = PlannerConfig(horizon=horizon, solver=args.solver)
         planner = DCMStepPlanner(cfg)

@@ -56,8 +56,12 @@ def main() -> None:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     dt, sub = 0.002, 4  # observer / control at 500 Hz, plant at 2 kHz
     observer = MomentumObserver.from_bandwidth(50.0, order=3, dt=dt, size=2)  # K = [25, 50, 100] 1/s
-    LOG.info("gains %s, poles %s rad/s, Hurwitz: %s", observer.gains[:, 0].round(3).tolist(),
-             np.round(poles(observer.gains[:, 0]), 2).tolist(), is_hurwitz(observer.gains[:, 0]))
+    LOG.info(
+        "gains %s, poles %s rad/s, Hurwitz: %s",
+        observer.gains[:, 0].round(3).tolist(),
+        np.round(poles(observer.gains[:, 0]), 2).tolist(),
+        is_hurwitz(observer.gains[:, 0]),
+    )
     rng = np.random.default_rng(0)
     x = np.array([0.3, 0.6, 1.0, -0.5])  # already moving
     q_ref = np.array([0.5, 0.9])
@@ -73,8 +77,12 @@ def main() -> None:
         F_hat = observer.update(k, known)
         f_hat = np.linalg.lstsq(tip_jacobian(q).T, F_hat, rcond=None)[0]  # eq 17
         if n % 50 == 0:
-            LOG.info("t=%.2f s  f_hat=[%+.3f, %+.3f] N  (true [%+.1f, %+.1f])", t, *f_hat,
-                     *(f_true if t > 0.5 else np.zeros(2)))
+            LOG.info(
+                "t=%.2f s  f_hat=[%+.3f, %+.3f] N  (true [%+.1f, %+.1f])",
+                t,
+                *f_hat,
+                *(f_true if t > 0.5 else np.zeros(2)),
+            )
         # The user's controller: PD + gravity compensation (no disturbance compensation here).
         tau = gravity(q) + 30.0 * (q_ref - q) - 3.0 * qd_meas
         f = f_true if t >= 0.5 else np.zeros(2)

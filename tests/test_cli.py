@@ -178,9 +178,7 @@ def test_tables_format_none_and_bools():
 @pytest.fixture(scope="module")
 def sim_walk(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim") / "walk"
-    rc = cli.main(
-        ["sim", "walk", "--controller", "standard", "--duration", "1.5", "--no-plots", "--out", str(out)]
-    )
+    rc = cli.main(["sim", "walk", "--controller", "standard", "--duration", "1.5", "--no-plots", "--out", str(out)])
     return rc, out
 
 

@@ -44,7 +44,7 @@ def _run(bruce, mode, seconds, walk_at=None, command=(0.0, 0.0, 0.0)):
     plant.reset(bruce.stand_configuration())
     ctl = BipedController(bruce, mode=mode)
     coms = []
-    for k in range(int(seconds / ctl.config.dt)):
+    for _ in range(int(seconds / ctl.config.dt)):
         t = plant.time
         if walk_at is not None and t >= walk_at:
             ctl.start_walking(t)

@@ -86,9 +86,7 @@ def test_Mdot_equals_C_plus_CT_in_com_coordinates(robot):
     assert err < 1e-6, err
     # and so for the joint block used by the observer (eq 7)
     j = slice(6, robot.nv)
-    np.testing.assert_allclose(
-        Mdot[j, j], robot.C_c[j, j] + robot.C_c[j, j].T, atol=1e-6 * np.abs(Mdot).max()
-    )
+    np.testing.assert_allclose(Mdot[j, j], robot.C_c[j, j] + robot.C_c[j, j].T, atol=1e-6 * np.abs(Mdot).max())
 
 
 def test_com_coordinate_dynamics_match_aba(robot):

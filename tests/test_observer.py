@@ -130,8 +130,9 @@ def test_bandwidth_prototypes():
     w = 40.0
     np.testing.assert_allclose(gains_from_bandwidth(w, 3, "butterworth"), [w / 2, w, 2 * w], rtol=1e-12)
     for r in range(1, 6):
-        np.testing.assert_allclose(transfer_function(gains_from_bandwidth(w, r, "binomial"))[1],
-                                   np.poly(-w * np.ones(r)), rtol=1e-12)
+        np.testing.assert_allclose(
+            transfer_function(gains_from_bandwidth(w, r, "binomial"))[1], np.poly(-w * np.ones(r)), rtol=1e-12
+        )
         for shape in ("butterworth", "bessel"):
             num, den = transfer_function(gains_from_bandwidth(w, r, shape))
             _, h = ss.freqs(num, den, worN=[w])
@@ -170,8 +171,9 @@ def _tolerance(num, den, dt, max_du, max_ddw):
     return 1.5 * dt**2 / 12 * (max_du * tv + max_ddw * l1) + 1e-7
 
 
-@pytest.mark.parametrize(("order", "dt"), [(1, 0.002), (2, 0.002), (3, 0.002), (4, 0.002), (5, 0.002),
-                                           (1, 0.001), (3, 0.001)])
+@pytest.mark.parametrize(
+    ("order", "dt"), [(1, 0.002), (2, 0.002), (3, 0.002), (4, 0.002), (5, 0.002), (1, 0.001), (3, 0.001)]
+)
 def test_discrete_response_matches_lsim(order, dt):
     rng = np.random.default_rng(10 * order + int(dt * 1e3))
     gains = list(gains_from_poles(random_poles(rng, order, 10.0, 80.0)))

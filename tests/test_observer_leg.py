@@ -130,8 +130,7 @@ def test_swing_foot_force_through_com_recovered(bruce):
     obs = LegMomentumObserver(robot, DT)
     direction = robot.com - obs.external_jacobian()[1][0]
     force = 3.0 * direction / np.linalg.norm(direction)
-    ts, hist, truth = _run(robot, standing=False, push=lambda p: _Push(p, 0, force), t_on=0.1,
-                           duration=0.5, kp=20.0)
+    ts, hist, truth = _run(robot, standing=False, push=lambda p: _Push(p, 0, force), t_on=0.1, duration=0.5, kp=20.0)
     for form, tol in (("exact", 0.005), ("paper", 0.02)):
         steady, other, settle = _metrics(ts, hist[form], truth, 0, 0.1)
         assert steady < tol * 3.0, (form, steady)
@@ -144,6 +143,7 @@ def test_swing_foot_force_through_com_recovered(bruce):
 def test_swing_foot_forward_force_while_tumbling(bruce):
     """A 3 N forward force fixed in the base frame spins the free robot up to 6 rad/s: the exact formulation
     still recovers it; eq 5's light-leg approximation, which drops the base-joint couplings, does not."""
+
     def push(plant):
         return _Push(plant, 0, [3.0, 0.0, 0.0], body_frame=True)
 
@@ -157,8 +157,9 @@ def test_swing_foot_forward_force_while_tumbling(bruce):
 @pytest.mark.parametrize("force", [(5.0, 0.0, 0.0), (0.0, 0.0, -5.0)])
 def test_stance_foot_force_double_support(bruce, force):
     """5 N on the left foot of BRUCE in double support (ground forces: MuJoCo's, the WBC stand-in)."""
-    ts, hist, truth = _run(bruce, standing=True, push=lambda p: _Push(p, 1, force), t_on=0.4, duration=0.9,
-                           kp=100.0, kd=1.0)
+    ts, hist, truth = _run(
+        bruce, standing=True, push=lambda p: _Push(p, 1, force), t_on=0.4, duration=0.9, kp=100.0, kd=1.0
+    )
     steady, other, settle = _metrics(ts, hist["exact"], truth, 1, 0.4)
     assert steady < 0.1 and other < 0.05 and settle < 0.16
     steady_p, other_p, settle_p = _metrics(ts, hist["paper"], truth, 1, 0.4)
@@ -197,8 +198,11 @@ def test_external_point_offset_paths_agree(bruce):
     q[7:] += 0.1
     robot.update(q, np.zeros(robot.nv))
     default = LegMomentumObserver(robot, DT)
-    offset = LegMomentumObserver(robot, DT, LegObserverConfig(
-        points=(ExternalPoint("right", tuple(CENTROID)), ExternalPoint("left", tuple(CENTROID)))))
+    offset = LegMomentumObserver(
+        robot,
+        DT,
+        LegObserverConfig(points=(ExternalPoint("right", tuple(CENTROID)), ExternalPoint("left", tuple(CENTROID)))),
+    )
     j0, p0 = default.external_jacobian()
     j1, p1 = offset.external_jacobian()
     np.testing.assert_allclose(p1, p0, atol=1e-12)

@@ -138,9 +138,7 @@ def test_walking_command_gives_nominal_gait(planner):
     plan = planner.plan(steady_dcm(p0, yaw, "left", 0.05, command), p0, yaw, "left", 0.05, command)
     steps = np.diff(np.vstack([p0, plan.footholds]), axis=0) @ rot(yaw)  # in the heading frame
     np.testing.assert_allclose(steps[:, 0], nom.length, atol=1e-7)
-    np.testing.assert_allclose(
-        steps[:, 1], [-0.14 + nom.drift, 0.14 + nom.drift, -0.14 + nom.drift], atol=1e-7
-    )
+    np.testing.assert_allclose(steps[:, 1], [-0.14 + nom.drift, 0.14 + nom.drift, -0.14 + nom.drift], atol=1e-7)
     assert plan.T == pytest.approx(nom.duration, abs=1e-7)
 
 
@@ -232,19 +230,13 @@ def check_eq23_constraints(cfg, plan, xi, p0, yaw, side, t0, command, tol=1e-6):
                 atol=tol * (1 + sig),
             )
         step = rot(prev_yaw).T @ (plan.footholds[k] - prev_p)
-        lo_y, hi_y = (
-            (cfg.step_y_min, cfg.step_y_max)
-            if plan.sides[k] == "left"
-            else (-cfg.step_y_max, -cfg.step_y_min)
-        )
+        lo_y, hi_y = (cfg.step_y_min, cfg.step_y_max) if plan.sides[k] == "left" else (-cfg.step_y_max, -cfg.step_y_min)
         assert cfg.step_x_min - tol <= step[0] <= cfg.step_x_max + tol
         assert lo_y - tol <= step[1] <= hi_y + tol
         prev_p, prev_yaw = plan.footholds[k], plan.yaws[k]
     t_lo = max(cfg.t_min, t0)
     assert (
-        math.exp(cfg.omega * t_lo) * (1 - 1e-9)
-        <= plan.eta
-        <= math.exp(cfg.omega * max(cfg.t_max, t_lo)) * (1 + 1e-9)
+        math.exp(cfg.omega * t_lo) * (1 - 1e-9) <= plan.eta <= math.exp(cfg.omega * max(cfg.t_max, t_lo)) * (1 + 1e-9)
     )
     assert plan.T >= t0 - 1e-9
 
@@ -312,9 +304,7 @@ def test_elapsed_time_beyond_bounds_clamps_duration(planner):
     late = planner.plan(steady_dcm(p0, 0.0, "right", 0.25), p0, 0.0, "right", 0.25)
     assert late.T >= 0.25 - 1e-9
     overdue = planner.plan(steady_dcm(p0, 0.0, "right", 0.35), p0, 0.0, "right", 0.35)
-    assert overdue.T == pytest.approx(0.35, abs=1e-9) and overdue.time_remaining == pytest.approx(
-        0.0, abs=1e-9
-    )
+    assert overdue.T == pytest.approx(0.35, abs=1e-9) and overdue.time_remaining == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("solver", ["proxqp", "osqp"])
@@ -338,9 +328,7 @@ def test_qp_failure_falls_back(monkeypatch):
     xi = steady_dcm(p0, 0.0, "right", 0.05) + [0.03, 0.0]
     good = pl.plan(xi, p0, 0.0, "right", 0.05)
     prev_x = pl.qp.x_prev
-    monkeypatch.setattr(
-        pl.qp, "solve", lambda: QPResult(prev_x, False, "infeasible", "daqp", 0.0, None, True)
-    )
+    monkeypatch.setattr(pl.qp, "solve", lambda: QPResult(prev_x, False, "infeasible", "daqp", 0.0, None, True))
     same_step = pl.plan(xi, p0, 0.0, "right", 0.06)
     assert not same_step.found
     np.testing.assert_allclose(same_step.footholds, good.footholds, atol=1e-6)

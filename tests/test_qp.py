@@ -242,9 +242,7 @@ def test_unknown_solver_lists_available():
     assert info.value.available == available_solvers()
 
 
-@pytest.mark.parametrize(
-    "kwargs", [{"n": 0}, {"n": 2.5}, {"n": 2, "n_eq": -1}, {"n": 2, "feasibility_tol": -1}]
-)
+@pytest.mark.parametrize("kwargs", [{"n": 0}, {"n": 2.5}, {"n": 2, "n_eq": -1}, {"n": 2, "feasibility_tol": -1}])
 def test_bad_sizes_raise_input_error(kwargs):
     with pytest.raises(InputError):
         QPSolver(**kwargs)

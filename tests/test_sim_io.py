@@ -192,9 +192,7 @@ def test_progress_bar_silent_on_non_tty_and_before_delay():
 
 # ------------------------------------------------------------------------------------------- sweep grid
 def test_sweep_config_grid_and_validation():
-    cfg = SweepConfig(
-        controllers=("standard", "proposed"), forces=(2.0, 4.0), phases=(0.0,), directions=(0.0, 90.0)
-    )
+    cfg = SweepConfig(controllers=("standard", "proposed"), forces=(2.0, 4.0), phases=(0.0,), directions=(0.0, 90.0))
     cells = cfg.cells()
     assert len(cells) == 8
     assert cells[0] == {"controller": "standard", "force_N": 2.0, "phase_delay_s": 0.0, "direction_deg": 0.0}
@@ -239,9 +237,7 @@ def test_render_states_writes_video(tmp_path):
         """
     )
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
-    proc = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120
-    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
     if proc.returncode != 0 and "RenderError" in proc.stderr:
         pytest.skip(f"no offscreen OpenGL here: {proc.stderr.strip().splitlines()[-1]}")
     assert proc.returncode == 0, proc.stderr

@@ -133,7 +133,8 @@ def test_swing_compensation_cancels_a_known_force(bruce, mode):
     assert np.linalg.norm(a_unc - a_ref) > 10.0
     assert np.linalg.norm(a_comp - a_ref) < 0.05 * np.linalg.norm(a_unc - a_ref)
     # the equations as printed ("both") count the force twice: it overshoots by about as much
-    sol2 = WeightedWBC(bruce, WBCConfig(swing_compensation="both")).solve(stance, ref, swing, tau_ext_swing=J_c.T @ f_sw)
+    both = WeightedWBC(bruce, WBCConfig(swing_compensation="both"))
+    sol2 = both.solve(stance, ref, swing, tau_ext_swing=J_c.T @ f_sw)
     a_both = _constrained_swing_acc(bruce, stance, sol2.tau_ff, f_sw, J_pin, rows, v)
     assert np.linalg.norm(a_both - a_ref) > 0.5 * np.linalg.norm(a_unc - a_ref)
 

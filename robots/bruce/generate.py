@@ -225,9 +225,7 @@ def build_tree() -> list[Body]:
                 kind=kind,
             )
         )
-    bodies.append(
-        Body(P.IMU_FRAME, P.BASE_LINK, f"{P.IMU_FRAME}_joint", np.array(P.IMU_XYZ), np.eye(3), kind="frame")
-    )
+    bodies.append(Body(P.IMU_FRAME, P.BASE_LINK, f"{P.IMU_FRAME}_joint", np.array(P.IMU_XYZ), np.eye(3), kind="frame"))
     for c in P.CONTACT_POINTS:
         bodies.append(
             Body(c.name, P.FOOT_LINKS[c.foot], f"{c.name}_joint", np.array(c.offset), np.eye(3), kind="frame")
@@ -405,12 +403,10 @@ def mjcf(bodies: list[Body], derived: Derived) -> str:
         "  <default>",
         f'    <default class="{P.MODEL_NAME}">',
         f'      <joint armature="{num(P.LEG_ARMATURE)}" damping="{num(P.LEG_DAMPING)}"/>',
-        f'      <motor gear="1" ctrllimited="true"'
-        f' ctrlrange="{num(-P.LEG_TORQUE_LIMIT)} {num(P.LEG_TORQUE_LIMIT)}"/>',
+        f'      <motor gear="1" ctrllimited="true" ctrlrange="{num(-P.LEG_TORQUE_LIMIT)} {num(P.LEG_TORQUE_LIMIT)}"/>',
         '      <site group="5" rgba="1 0.3 0.3 1"/>',
         '      <default class="visual">',
-        '        <geom type="capsule" group="2" contype="0" conaffinity="0" density="0"'
-        ' rgba="0.75 0.75 0.78 1"/>',
+        '        <geom type="capsule" group="2" contype="0" conaffinity="0" density="0" rgba="0.75 0.75 0.78 1"/>',
         "      </default>",
         '      <default class="collision">',
         '        <geom group="3" contype="0" conaffinity="0" density="0"/>',
@@ -479,9 +475,7 @@ def mjcf(bodies: list[Body], derived: Derived) -> str:
     out += [f'    <jointvel name="{b.joint}_vel" joint="{b.joint}"/>' for b in leg_bodies]
     out += [f'    <touch name="{c.name}_touch" site="{c.name}_touch"/>' for c in P.CONTACT_POINTS]
     out += ["  </sensor>", "", "  <keyframe>"]
-    qpos = [0.0, 0.0, derived.base_height, 1.0, 0.0, 0.0, 0.0] + [
-        P.STAND_POSTURE[b.joint] for b in leg_bodies
-    ]
+    qpos = [0.0, 0.0, derived.base_height, 1.0, 0.0, 0.0, 0.0] + [P.STAND_POSTURE[b.joint] for b in leg_bodies]
     out += [f'    <key name="stand" qpos="{nums(qpos)}"/>', "  </keyframe>", "</mujoco>"]
     return "\n".join(out) + "\n"
 
@@ -502,8 +496,7 @@ def scene() -> str:
         "  <asset>",
         '    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4"'
         ' rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>',
-        '    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5"'
-        ' reflectance="0.2"/>',
+        '    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>',
         "  </asset>",
         "",
         "  <worldbody>",
@@ -533,9 +526,7 @@ def coupled_limits() -> tuple[list[list[float]], list[float], list[str]]:
             g[pitch], g[roll] = sp, sr
             G.append(g)
             h.append(P.HIP_DIFFERENTIAL_LIMIT)
-            rows.append(
-                f"{sp:+.0f} tau_hip_pitch_{side} {sr:+.0f} tau_hip_roll_{side} <= {P.HIP_DIFFERENTIAL_LIMIT}"
-            )
+            rows.append(f"{sp:+.0f} tau_hip_pitch_{side} {sr:+.0f} tau_hip_roll_{side} <= {P.HIP_DIFFERENTIAL_LIMIT}")
         for s in (1.0, -1.0):
             g = [0.0] * len(names)
             g[ankle], g[knee] = s, -s
@@ -563,8 +554,7 @@ def config_json(bodies: list[Body], derived: Derived) -> str:
         "foot_frames": dict(P.FOOT_LINKS),
         "foot_frame_note": "base axes at q = 0 (x forward, z up), origin on the ankle axis",
         "contact_points": [
-            {"name": c.name, "foot": c.foot, "offset": [rounded(v) for v in c.offset]}
-            for c in P.CONTACT_POINTS
+            {"name": c.name, "foot": c.foot, "offset": [rounded(v) for v in c.offset]} for c in P.CONTACT_POINTS
         ],
         "contact_sphere_radius": P.CONTACT_SPHERE_RADIUS,
         "foot_length": rounded(P.FOOT_LENGTH),

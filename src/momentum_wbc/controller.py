@@ -219,9 +219,7 @@ class BipedController:
             if np.all(np.abs(err) <= cfg.velocity_integral_window):
                 self._velocity_integral += err
             lim = cfg.velocity_correction_limit
-            self.velocity_correction = np.clip(
-                cfg.velocity_integral_gain * self._velocity_integral, -lim, lim
-            )
+            self.velocity_correction = np.clip(cfg.velocity_integral_gain * self._velocity_integral, -lim, lim)
             self._velocity_integral = self.velocity_correction / cfg.velocity_integral_gain
         self._td_com = robot.com[:2].copy()
         self._td_time = t

@@ -390,9 +390,7 @@ class QPSolver:
         t_start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            solution = qpsolvers.solve_problem(
-                problem, solver=self.solver, initvals=initvals, **self.solver_options
-            )
+            solution = qpsolvers.solve_problem(problem, solver=self.solver, initvals=initvals, **self.solver_options)
         dt = time.perf_counter() - t_start
         iters = _iterations(solution.extras)
         if not solution.found or solution.x is None:

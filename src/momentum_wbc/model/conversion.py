@@ -88,9 +88,7 @@ def mujoco_to_pinocchio(qpos, qvel, joint_map: JointMap) -> tuple[np.ndarray, np
     qvel = as_vector(qvel, "qvel", 6 + nj_sim)
     norm = np.linalg.norm(qpos[3:7])
     if abs(norm - 1.0) > 1e-3:
-        raise InputError(
-            f"qpos[3:7] is the base quaternion (w, x, y, z) and must be unit; its norm is {norm}"
-        )
+        raise InputError(f"qpos[3:7] is the base quaternion (w, x, y, z) and must be unit; its norm is {norm}")
     quat = quat_wxyz_to_xyzw(qpos[3:7] / norm)
     R = quat_xyzw_to_matrix(quat)
     idx = joint_map.sim_index
@@ -99,9 +97,7 @@ def mujoco_to_pinocchio(qpos, qvel, joint_map: JointMap) -> tuple[np.ndarray, np
     return q, v
 
 
-def pinocchio_to_mujoco(
-    q, v, joint_map: JointMap, qpos_out=None, qvel_out=None
-) -> tuple[np.ndarray, np.ndarray]:
+def pinocchio_to_mujoco(q, v, joint_map: JointMap, qpos_out=None, qvel_out=None) -> tuple[np.ndarray, np.ndarray]:
     """Inverse of :func:`mujoco_to_pinocchio`.
 
     Simulator joints absent from the model keep their values in ``qpos_out``/``qvel_out`` if given (else 0).

@@ -95,9 +95,7 @@ def build_pinocchio_model(config: RobotConfig) -> pin.Model:
         armature[model.joints[model.getJointId(jn)].idx_v] = arm[k]
     model.armature = armature
     if model.nv - 6 != len(config.leg_joints):
-        raise InputError(
-            f"config.leg_joints has {len(config.leg_joints)} joints but the model has {model.nv - 6}"
-        )
+        raise InputError(f"config.leg_joints has {len(config.leg_joints)} joints but the model has {model.nv - 6}")
     return model
 
 
@@ -127,13 +125,9 @@ class PinocchioRobot:
         #: Leg joint names in the model's (tree) order, which is the order of qdot, tau and every joint array here.
         self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
         if sorted(self.joint_names) != sorted(config.leg_joints):
-            raise InputError(
-                f"model joints {self.joint_names} differ from config.leg_joints {config.leg_joints}"
-            )
+            raise InputError(f"model joints {self.joint_names} differ from config.leg_joints {config.leg_joints}")
         #: ``perm[k]`` is the position in ``config.leg_joints`` of model joint ``k``.
-        self.config_to_model = np.array(
-            [list(config.leg_joints).index(j) for j in self.joint_names], dtype=int
-        )
+        self.config_to_model = np.array([list(config.leg_joints).index(j) for j in self.joint_names], dtype=int)
         self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
         self.gravity_vector = np.array(self.model.gravity.linear)
         self.point_names = [cp.name for cp in config.contact_points]
@@ -151,9 +145,7 @@ class PinocchioRobot:
             self.torque_limits = self.to_model_order(config.torque_limits, "config.torque_limits")
         self.damping = self.to_model_order(config.damping, "config.damping")
         self.stand_posture = (
-            None
-            if config.stand_posture is None
-            else self.to_model_order(config.stand_posture, "config.stand_posture")
+            None if config.stand_posture is None else self.to_model_order(config.stand_posture, "config.stand_posture")
         )
         self.coupled_torque_limits = None
         if config.coupled_torque_limits is not None:

@@ -35,9 +35,7 @@ def validate_urdf(path: str | Path, config: RobotConfig) -> None:
     links = list(urdf.link_map)
     for foot, link in config.foot_frames.items():
         if link not in links:
-            raise InputError(
-                f"config.foot_frames[{foot!r}]={link!r} is not a link of the URDF; links: {links}"
-            )
+            raise InputError(f"config.foot_frames[{foot!r}]={link!r} is not a link of the URDF; links: {links}")
 
 
 def load_robot(name_or_urdf_path: str | Path = "bruce", config: RobotConfig | None = None) -> PinocchioRobot:

@@ -287,6 +287,8 @@ class LegMomentumObserver:
 
     def __repr__(self) -> str:
         """Constructor-like representation."""
-        return (f"LegMomentumObserver(robot={self.robot.config.name!r}, dt={self.dt}, "
-                f"formulation={self.config.formulation!r}, points={self.point_names}, "
-                f"observer={self.observer!r})")
+        return (
+            f"LegMomentumObserver(robot={self.robot.config.name!r}, dt={self.dt}, "
+            f"formulation={self.config.formulation!r}, points={self.point_names}, "
+            f"observer={self.observer!r})"
+        )

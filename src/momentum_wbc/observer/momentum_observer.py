@@ -173,8 +173,9 @@ class MomentumObserver:
         >>> F_hat = obs.update(k, known_force)     # each tick; k = M_q qdot, known = C_q^T qdot + tau + ...
     """
 
-    def __init__(self, gains, dt: float, size: int, *, quadrature: Quadrature = "trapezoidal",
-                 check_stability: bool = True):
+    def __init__(
+        self, gains, dt: float, size: int, *, quadrature: Quadrature = "trapezoidal", check_stability: bool = True
+    ):
         if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
             raise InputError(f"size={size!r} but must be an integer >= 1")
         self._size = int(size)
@@ -204,11 +205,14 @@ class MomentumObserver:
         nyquist = np.pi / self._dt
         fastest = float(np.max(np.abs(poles(uniq.T))))
         if fastest > nyquist:
-            LOGGER.info("observer pole at %.4g rad/s is beyond the Nyquist frequency %.4g rad/s of dt=%g s: "
-                        "the exact ZOH stays stable but cannot follow eq 16 there",
-                        fastest, nyquist, self._dt)
-        LOGGER.debug("MomentumObserver order %d, size %d, dt %g s, gains %s", r, self._size, self._dt,
-                     uniq.tolist())
+            LOGGER.info(
+                "observer pole at %.4g rad/s is beyond the Nyquist frequency %.4g rad/s of dt=%g s: "
+                "the exact ZOH stays stable but cannot follow eq 16 there",
+                fastest,
+                nyquist,
+                self._dt,
+            )
+        LOGGER.debug("MomentumObserver order %d, size %d, dt %g s, gains %s", r, self._size, self._dt, uniq.tolist())
         self._x = np.zeros((self._size, r))
         self._raw = np.zeros(self._size)
         self._k_prev = np.zeros(self._size)
@@ -223,8 +227,9 @@ class MomentumObserver:
         return cls(config.resolve_gains(size), dt, size, quadrature=config.quadrature, **kwargs)
 
     @classmethod
-    def from_bandwidth(cls, bandwidth, order: int, dt: float, size: int, shape: str = "butterworth",
-                       **kwargs) -> MomentumObserver:
+    def from_bandwidth(
+        cls, bandwidth, order: int, dt: float, size: int, shape: str = "butterworth", **kwargs
+    ) -> MomentumObserver:
         """Observer whose eq-16 denominator is a ``shape`` prototype at ``bandwidth`` [rad/s].
 
         See :func:`~momentum_wbc.observer.transfer.gains_from_bandwidth`; ``bandwidth`` may be per-coordinate.
@@ -353,5 +358,4 @@ class MomentumObserver:
         """Constructor-like representation."""
         g = np.unique(self._gains, axis=1)
         gains = g[:, 0].tolist() if g.shape[1] == 1 else "per-coordinate"
-        return (f"MomentumObserver(gains={gains}, dt={self._dt}, size={self._size}, "
-                f"quadrature={self._quadrature!r})")
+        return f"MomentumObserver(gains={gains}, dt={self._dt}, size={self._size}, quadrature={self._quadrature!r})"

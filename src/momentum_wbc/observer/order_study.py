@@ -80,8 +80,10 @@ def _signals(cfg: OrderStudyConfig, n_total: int, rng: np.random.Generator | Non
     tt = t[:, None]
     a = cfg.gait_amplitude
     w = a * (np.sin(w1 * tt + phase) + 0.3 * np.sin(w2 * tt + 2.0 * phase))
-    w_int = a * ((np.cos(phase) - np.cos(w1 * tt + phase)) / w1
-                 + 0.3 * (np.cos(2.0 * phase) - np.cos(w2 * tt + 2.0 * phase)) / w2)
+    w_int = a * (
+        (np.cos(phase) - np.cos(w1 * tt + phase)) / w1
+        + 0.3 * (np.cos(2.0 * phase) - np.cos(w2 * tt + 2.0 * phase)) / w2
+    )
     force = np.where(tt >= cfg.t_on - 1e-12, cfg.force, 0.0) * np.ones(n_total)
     k = 0.1 + w_int + cfg.force * np.maximum(tt - cfg.t_on, 0.0)
     if rng is not None:
@@ -120,8 +122,12 @@ def evaluate(label: str, gains, cfg: OrderStudyConfig, seed: int = 0) -> OrderSt
     return OrderStudyRow(label, gains, peak, rms, bias, settle)
 
 
-def order_study(orders=(1, 2, 3, 4), observer: ObserverConfig | None = None,
-                study: OrderStudyConfig | None = None, include_paper: bool = True) -> list[OrderStudyRow]:
+def order_study(
+    orders=(1, 2, 3, 4),
+    observer: ObserverConfig | None = None,
+    study: OrderStudyConfig | None = None,
+    include_paper: bool = True,
+) -> list[OrderStudyRow]:
     """Fig.-3-style comparison of observer orders with the default gain design at each order.
 
     Args:
@@ -147,12 +153,16 @@ def order_study(orders=(1, 2, 3, 4), observer: ObserverConfig | None = None,
 
 def format_table(rows: list[OrderStudyRow]) -> str:
     """Markdown table of study rows (errors in % of the disturbance)."""
-    lines = ["| observer | gains [1/s] | peak error overshoot [%] | steady RMS [%] | steady bias [%] | "
-             "settling 2 % [s] |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| observer | gains [1/s] | peak error overshoot [%] | steady RMS [%] | steady bias [%] | settling 2 % [s] |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
         gains = ", ".join(f"{g:.4g}" for g in row.gains)
-        lines.append(f"| {row.label} | {gains} | {100 * row.peak_error:.2f} | {100 * row.steady_rms:.2f} | "
-                     f"{100 * row.steady_bias:+.3f} | {row.settling_time:.3f} |")
+        lines.append(
+            f"| {row.label} | {gains} | {100 * row.peak_error:.2f} | {100 * row.steady_rms:.2f} | "
+            f"{100 * row.steady_bias:+.3f} | {row.settling_time:.3f} |"
+        )
     return "\n".join(lines)
 
 
@@ -162,19 +172,23 @@ def fig3_ranking_holds(rows: list[OrderStudyRow]) -> bool:
     return p[0] > p[1] > p[2] < p[3]
 
 
-def sensitivity_map(bandwidths=(30.0, 50.0, 70.0), noise_scales=(0.5, 1.0, 2.0), shape: str = "butterworth",
-                    study: OrderStudyConfig | None = None) -> str:
+def sensitivity_map(
+    bandwidths=(30.0, 50.0, 70.0),
+    noise_scales=(0.5, 1.0, 2.0),
+    shape: str = "butterworth",
+    study: OrderStudyConfig | None = None,
+) -> str:
     """Markdown table: best order of 1-4 (peak error) per bandwidth and noise scale, ``*`` if Fig. 3 holds."""
     base = study or OrderStudyConfig()
-    lines = ["| bandwidth [rad/s] | " + " | ".join(f"noise x{s:g}" for s in noise_scales) + " |",
-             "|---|" + "---|" * len(noise_scales)]
+    lines = [
+        "| bandwidth [rad/s] | " + " | ".join(f"noise x{s:g}" for s in noise_scales) + " |",
+        "|---|" + "---|" * len(noise_scales),
+    ]
     for bw in bandwidths:
         cells = []
         for scale in noise_scales:
-            cfg = replace(base, momentum_noise=base.momentum_noise * scale,
-                          force_noise=base.force_noise * scale)
-            rows = order_study(observer=ObserverConfig(bandwidth=bw, shape=shape), study=cfg,
-                               include_paper=False)
+            cfg = replace(base, momentum_noise=base.momentum_noise * scale, force_noise=base.force_noise * scale)
+            rows = order_study(observer=ObserverConfig(bandwidth=bw, shape=shape), study=cfg, include_paper=False)
             best = int(np.argmin([row.peak_error for row in rows])) + 1
             peaks = "/".join(f"{100 * row.peak_error:.1f}" for row in rows)
             cells.append(f"{best}{'*' if fig3_ranking_holds(rows) else ''} ({peaks})")
@@ -192,8 +206,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--map", action="store_true", help="also the bandwidth x noise sensitivity map")
     args = parser.parse_args(argv)
     base = replace(OrderStudyConfig(), seeds=args.seeds)
-    study = replace(base, momentum_noise=base.momentum_noise * args.noise_scale,
-                    force_noise=base.force_noise * args.noise_scale)
+    study = replace(
+        base, momentum_noise=base.momentum_noise * args.noise_scale, force_noise=base.force_noise * args.noise_scale
+    )
     rows = order_study(observer=ObserverConfig(bandwidth=args.bandwidth, shape=args.shape), study=study)
     sys.stdout.write(format_table(rows) + "\n")
     sys.stdout.write(f"Fig. 3 ranking (peak error 1 > 2 > 3 < 4): {fig3_ranking_holds(rows)}\n")

@@ -85,9 +85,7 @@ class PlannerConfig:
         if _finite("step_x_max", self.step_x_max) <= _finite("step_x_min", self.step_x_min):
             raise InputError(f"step_x_max={self.step_x_max} but must be > step_x_min={self.step_x_min}")
         if not 0.0 <= _finite("step_y_min", self.step_y_min) < _finite("step_y_max", self.step_y_max):
-            raise InputError(
-                f"step_y_min={self.step_y_min}, step_y_max={self.step_y_max} but need 0 <= min < max"
-            )
+            raise InputError(f"step_y_min={self.step_y_min}, step_y_max={self.step_y_max} but need 0 <= min < max")
         if not self.step_y_min <= _finite("stance_width", self.stance_width) <= self.step_y_max:
             raise InputError(f"stance_width={self.stance_width} but must lie in [step_y_min, step_y_max]")
         if not self.step_x_min <= 0.0 <= self.step_x_max:

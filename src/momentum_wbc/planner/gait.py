@@ -166,9 +166,7 @@ class GaitScheduler:
             InputError: a non-finite component.
         """
         vals = []
-        for name, val, lim in zip(
-            ("vx", "vy", "yaw_rate"), (vx, vy, yaw_rate), self.config.max_command, strict=True
-        ):
+        for name, val, lim in zip(("vx", "vy", "yaw_rate"), (vx, vy, yaw_rate), self.config.max_command, strict=True):
             v = float(val)
             if not math.isfinite(v):
                 raise InputError(f"{name}={val} but must be finite")

@@ -237,9 +237,7 @@ class DCMStepPlanner:
                 A[rows, ip_prev : ip_prev + 2] = -np.eye(2)
                 A[rows, ip_prev + 2 : ip_prev + 4] = -sigma * np.eye(2)
             # Kinematic limits l_min <= R_{k-1}^T (p_k - p_{k-1}) <= l_max.
-            y_lo, y_hi = (
-                (cfg.step_y_min, cfg.step_y_max) if landing == "left" else (-cfg.step_y_max, -cfg.step_y_min)
-            )
+            y_lo, y_hi = (cfg.step_y_min, cfg.step_y_max) if landing == "left" else (-cfg.step_y_max, -cfg.step_y_min)
             g_rows = 4 * (k - 1)
             G[g_rows : g_rows + 2, ip : ip + 2] = rot_prev.T
             G[g_rows + 2 : g_rows + 4, ip : ip + 2] = -rot_prev.T

@@ -173,15 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="truth",
         help="base state: simulator truth or the IMU/kinematics Kalman filter",
     )
-    g.add_argument(
-        "--out", metavar="DIR", help="output directory (default: runs/<scenario>-<controller>-<time>)"
-    )
+    g.add_argument("--out", metavar="DIR", help="output directory (default: runs/<scenario>-<controller>-<time>)")
     g.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     g.add_argument("--video", action="store_true", help="render video.mp4 (GIF without ffmpeg) offscreen")
 
-    parser = _Parser(
-        prog=PROG, description="Momentum-observer whole-body control of bipeds (Heng et al. 2025)."
-    )
+    parser = _Parser(prog=PROG, description="Momentum-observer whole-body control of bipeds (Heng et al. 2025).")
     sub = parser.add_subparsers(dest="command_name", metavar="COMMAND", required=True)
 
     p = sub.add_parser(
@@ -191,9 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one closed-loop scenario; write log.csv, summary.json and figures.",
     )
     p.add_argument("scenario", choices=SCENARIOS, metavar="SCENARIO", help=f"one of {', '.join(SCENARIOS)}")
-    p.add_argument(
-        "--controller", choices=CONTROLLERS, default="proposed", help="controller (default: proposed)"
-    )
+    p.add_argument("--controller", choices=CONTROLLERS, default="proposed", help="controller (default: proposed)")
     p.set_defaults(func=cmd_sim)
 
     p = sub.add_parser(
@@ -210,9 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME[,NAME]",
         help="controllers to compare (repeatable or comma list; default: all three)",
     )
-    p.add_argument(
-        "--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)"
-    )
+    p.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser(
@@ -249,9 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DEG,...",
         help="horizontal push directions [deg], 0 = forward (default: 0,90,180,270)",
     )
-    p.add_argument(
-        "--duration", type=positive_float, default=5.0, metavar="S", help="run length [s] (default: 5)"
-    )
+    p.add_argument("--duration", type=positive_float, default=5.0, metavar="S", help="run length [s] (default: 5)")
     p.add_argument(
         "--push-start",
         type=nonnegative_float,
@@ -268,9 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--robot", default="bruce", help="robot name (default: bruce)")
     p.add_argument("--seed", type=nonnegative_int, default=0, metavar="N", help="seed (default: 0)")
-    p.add_argument(
-        "--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)"
-    )
+    p.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)")
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/sweep-<time>)")
     p.add_argument("--no-plots", action="store_true", help="skip the survival maps")
     p.set_defaults(func=cmd_sweep)
@@ -283,9 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--robot", default="bruce", help="robot name (default: bruce)")
     p.add_argument("--solver", default="daqp", help="QP backend (default: daqp)")
-    p.add_argument(
-        "--ticks", type=positive_int, default=2000, metavar="N", help="ticks to time (default: 2000)"
-    )
+    p.add_argument("--ticks", type=positive_int, default=2000, metavar="N", help="ticks to time (default: 2000)")
     p.add_argument("--out", metavar="FILE", help="write the JSON result here")
     p.set_defaults(func=cmd_bench)
     return parser
@@ -320,9 +306,7 @@ def build_config(args: argparse.Namespace, controller: str):
     if "estimator" in {f.name for f in dataclasses.fields(ScenarioConfig)}:
         overrides["estimator"] = args.estimator
     elif args.estimator != "truth":
-        raise NotAvailable(
-            f"estimator {args.estimator} not available yet (ScenarioConfig has no estimator field)"
-        )
+        raise NotAvailable(f"estimator {args.estimator} not available yet (ScenarioConfig has no estimator field)")
     cfg = scenario_defaults(args.scenario, **overrides)
     push_kw = {
         key: val
@@ -344,13 +328,9 @@ def build_config(args: argparse.Namespace, controller: str):
         elif cfg.terrain is None:
             cfg = dataclasses.replace(cfg, terrain=TerrainConfig(heights=(args.terrain_height,)))
         else:
-            cfg = dataclasses.replace(
-                cfg, terrain=dataclasses.replace(cfg.terrain, heights=(args.terrain_height,))
-            )
+            cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, heights=(args.terrain_height,)))
     if cfg.push is not None and cfg.push.start >= cfg.duration:
-        LOGGER.warning(
-            "the push starts at %.2f s, after the run ends (%.2f s): no push", cfg.push.start, cfg.duration
-        )
+        LOGGER.warning("the push starts at %.2f s, after the run ends (%.2f s): no push", cfg.push.start, cfg.duration)
     return cfg
 
 
@@ -383,8 +363,7 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
     def line(cells):
         return "  ".join(
-            str(c).ljust(w) if j == 0 else str(c).rjust(w)
-            for j, (c, w) in enumerate(zip(cells, widths, strict=True))
+            str(c).ljust(w) if j == 0 else str(c).rjust(w) for j, (c, w) in enumerate(zip(cells, widths, strict=True))
         )
 
     return "\n".join([line(headers), line(["-" * w for w in widths]), *(line(r) for r in rows)])
@@ -438,9 +417,7 @@ def _compare_job(job: tuple) -> tuple[dict, dict]:
 
 def _run_order_study(out: Path) -> int:
     if importlib.util.find_spec("momentum_wbc.sim.order") is None:
-        raise NotAvailable(
-            "scenario observer-order not available yet (momentum_wbc.sim.order does not exist)"
-        )
+        raise NotAvailable("scenario observer-order not available yet (momentum_wbc.sim.order does not exist)")
     order = importlib.import_module("momentum_wbc.sim.order")
     result = order.run_order_study(out)
     print(order.format_table(result))
@@ -511,9 +488,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     with _progress(args, f"compare {args.scenario}") as bar:
         bar(0.0, f"0/{len(jobs)} runs")
-        results = parallel_map(
-            _compare_job, jobs, jobs=args.jobs, on_done=lambda d, n: bar(d / n, f"{d}/{n} runs")
-        )
+        results = parallel_map(_compare_job, jobs, jobs=args.jobs, on_done=lambda d, n: bar(d / n, f"{d}/{n} runs"))
     summaries = [s for s, _ in results]
     write_compare(summaries, out / "compare.json")
     if not args.no_plots:

@@ -50,9 +50,7 @@ class MujocoPlant:
         timestep: physics step [s] (the paper: 1 kHz).
     """
 
-    def __init__(
-        self, robot, xml_path: str | None = None, boards: list[Board] | None = None, timestep: float = 0.001
-    ):
+    def __init__(self, robot, xml_path: str | None = None, boards: list[Board] | None = None, timestep: float = 0.001):
         path = xml_path or robot.config.mjcf_path
         if path is None:
             raise InputError(f"robot {robot.config.name!r} has no MJCF: pass xml_path")
@@ -70,9 +68,7 @@ class MujocoPlant:
             if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE
         ]
         self.joint_map = JointMap.from_names(robot.joint_names, hinge)
-        act_joint = [
-            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]) for a in range(m.nu)
-        ]
+        act_joint = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]) for a in range(m.nu)]
         self.actuator_index = np.array([act_joint.index(j) for j in robot.joint_names], dtype=int)
         self.touch_adr = []
         for name in robot.point_names:

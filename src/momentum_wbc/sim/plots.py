@@ -62,9 +62,7 @@ def _new_figure(
     fig = Figure(figsize=size, dpi=DPI)
     FigureCanvasAgg(fig)
     w, h = size
-    fig.subplots_adjust(
-        left=0.8 / w, right=1 - 0.2 / w, bottom=0.5 / h, top=1 - 0.45 / h, hspace=hspace, wspace=wspace
-    )
+    fig.subplots_adjust(left=0.8 / w, right=1 - 0.2 / w, bottom=0.5 / h, top=1 - 0.45 / h, hspace=hspace, wspace=wspace)
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     return fig, axes
 
@@ -122,9 +120,7 @@ def _mark_fall(ax, t: np.ndarray, y: np.ndarray, fall_time: float | None, color)
 
 
 # ---------------------------------------------------------------------------------------------- one run
-def plot_force_estimate(
-    log: Mapping[str, np.ndarray], path: str | os.PathLike, title: str = ""
-) -> Path | None:
+def plot_force_estimate(log: Mapping[str, np.ndarray], path: str | os.PathLike, title: str = "") -> Path | None:
     """Estimated (``f_hat``) vs applied (``push_force``) external force, per world axis (Fig. 5).
 
     Args:
@@ -272,9 +268,7 @@ def plot_x_traces(
     return _save(fig, path)
 
 
-def plot_run(
-    log: Mapping[str, np.ndarray], out_dir: str | os.PathLike, summary: Mapping | None = None
-) -> list[Path]:
+def plot_run(log: Mapping[str, np.ndarray], out_dir: str | os.PathLike, summary: Mapping | None = None) -> list[Path]:
     """Write the figure set of one run into ``out_dir``.
 
     Files: ``force_estimate.png`` (only with a push), ``swing_error.png``, ``com.png``, ``x_traces.png``.
@@ -288,12 +282,8 @@ def plot_run(
     fall = summary.get("fall_time_s")
     name = f"{summary.get('scenario', '')} / {label}".strip(" /")
     paths = [
-        plot_force_estimate(
-            log, out / "force_estimate.png", title=f"External force: estimate vs applied ({name})"
-        ),
-        plot_swing_error(
-            log, out / "swing_error.png", title=f"Swing-foot position error ({name})", fall_time=fall
-        ),
+        plot_force_estimate(log, out / "force_estimate.png", title=f"External force: estimate vs applied ({name})"),
+        plot_swing_error(log, out / "swing_error.png", title=f"Swing-foot position error ({name})", fall_time=fall),
         plot_com({label: log}, out / "com.png", fall_times={label: fall}, title=f"CoM trajectory ({name})"),
         plot_x_traces(log, out / "x_traces.png", title=f"CoM, feet and DCM along x ({name})", fall_time=fall),
     ]
@@ -360,9 +350,7 @@ def plot_compare(
             _clip_ylim(ax, -0.05 * f_max, 2.5 * f_max)
         axes[2, 0].set_ylabel("force magnitude [N]")
         axes[2, 1].set_ylabel("estimate error [N]")
-        axes[2, 0].legend(
-            loc="upper left", fontsize=8, title="solid: estimate, dashed: applied", title_fontsize=7
-        )
+        axes[2, 0].legend(loc="upper left", fontsize=8, title="solid: estimate, dashed: applied", title_fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     axes[0, 0].legend(loc="upper left", fontsize=8)

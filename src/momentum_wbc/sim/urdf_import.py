@@ -67,9 +67,7 @@ def mujoco_model_from_urdf(
             angle = locked_positions.get(joint.name, 0.0)
             body = joint.parent
             if angle != 0.0:
-                _rotate_body(
-                    body, np.asarray(joint.axis, dtype=float), angle, np.asarray(joint.pos, dtype=float)
-                )
+                _rotate_body(body, np.asarray(joint.axis, dtype=float), angle, np.asarray(joint.pos, dtype=float))
             spec.delete(joint)
     for joint in spec.joints:
         if armature and joint.name in armature:

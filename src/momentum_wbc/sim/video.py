@@ -59,9 +59,7 @@ def _write_frames(frames: list[np.ndarray], out_path: Path, fps: float) -> Path:
             imageio.mimsave(out_path, frames, fps=fps, macro_block_size=1)
             return out_path
         except ImportError:
-            LOGGER.warning(
-                "imageio's ffmpeg plugin is not installed (pip install imageio[ffmpeg]): writing a GIF"
-            )
+            LOGGER.warning("imageio's ffmpeg plugin is not installed (pip install imageio[ffmpeg]): writing a GIF")
         out_path = out_path.with_suffix(".gif")
     imageio.mimsave(out_path, frames, duration=1000.0 / fps, loop=0)
     return out_path

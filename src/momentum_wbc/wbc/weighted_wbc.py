@@ -344,8 +344,10 @@ class WeightedWBC:
                 seg = slice(r_sw + foot * n_sw, r_sw + (foot + 1) * n_sw)
                 J_rows = At[seg, :nv]
                 xd = J_rows @ robot.nu
-                acc_cmd = acc_ref.take(rows) + cfg.kp_swing * (pos_ref.take(rows) - pos_flat.take(rows)) + (
-                    cfg.kd_swing * (vel_ref.take(rows) - xd)
+                acc_cmd = (
+                    acc_ref.take(rows)
+                    + cfg.kp_swing * (pos_ref.take(rows) - pos_flat.take(rows))
+                    + (cfg.kd_swing * (vel_ref.take(rows) - xd))
                 )
                 if compensate_swing and tau_ext_swing is not None:
                     J_st = robot.point_jac_c[stance].reshape(-1, nv)
