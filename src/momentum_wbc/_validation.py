@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .exceptions import InputError
@@ -37,6 +39,23 @@ def as_matrix(x, name: str, shape: tuple[int | None, int | None] | None = None) 
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} contains NaN or inf")
     return arr
+
+
+def as_scalar(value, name: str, what: str = "number") -> float:
+    """Return ``float(value)`` if it is a finite number, else raise :class:`InputError` naming the argument.
+
+    Args:
+        value: the input.
+        name: argument name used in error messages.
+        what: what the number is, for the message (``"number"``, ``"time in [s]"``).
+    """
+    try:
+        val = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name}={value!r} but should be a finite {what}") from err
+    if not math.isfinite(val):
+        raise InputError(f"{name}={value!r} but should be a finite {what}")
+    return val
 
 
 def check_positive(x: float, name: str) -> float:

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import as_scalar
 from ..exceptions import InputError
 from ..qp import QPSolver
 from .config import PlannerConfig
@@ -102,13 +103,7 @@ def _pair(value, name: str) -> tuple[float, float]:
 
 
 def _scalar(value, name: str) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name}={value!r} but should be a finite number") from err
-    if not math.isfinite(val):
-        raise InputError(f"{name}={value!r} but should be a finite number")
-    return val
+    return as_scalar(value, name)
 
 
 class DCMStepPlanner:

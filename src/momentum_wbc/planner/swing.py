@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_vector
+from .._validation import as_scalar, as_vector
 from ..exceptions import InputError
 
 __all__ = ["Quintic", "SwingConfig", "SwingTrajectory", "quintic_coefficients"]
@@ -354,10 +354,4 @@ class _Seg:
 
 
 def _time(value, name: str) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{name}={value!r} but should be a finite time in [s]") from err
-    if not math.isfinite(val):
-        raise InputError(f"{name}={value!r} but should be a finite time in [s]")
-    return val
+    return as_scalar(value, name, "time in [s]")
