@@ -42,11 +42,13 @@ LOGGER = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class ExternalPoint:
-    """A point of a foot where an external force is assumed to act (a row block of ``J_ext``).
+    """A point where an external force is assumed to act (a row block of ``J_ext``).
 
     Attributes:
-        foot: ``"right"`` or ``"left"``.
-        offset: position in the foot frame [m]; None is the centroid of the foot's contact points.
+        foot: ``"right"`` or ``"left"`` (a point of that foot), or ``"base"`` (a point fixed on the floating
+            base, e.g. the torso: its estimate counts as stance-side, compensated by the CoM task).
+        offset: position in the foot frame [m] (base frame for ``"base"``); None is the centroid of the foot's
+            contact points (the base origin for ``"base"``).
         name: label (default ``"<foot>_foot"`` or ``"<foot>_point<k>"``).
     """
 
@@ -149,9 +151,16 @@ class LegMomentumObserver:
         self._ext_foot = np.zeros(len(cfg.points), dtype=int)
         weights = np.zeros((len(cfg.points), n_p))
         self._frame_points: list[tuple[int, int, np.ndarray]] = []  # (ext index, foot, offset) via foot_jac
+        self._base_points: list[tuple[int, np.ndarray]] = []  # (ext index, offset in the base frame)
         for i, pt in enumerate(cfg.points):
+            if pt.foot == "base":
+                off = np.zeros(3) if pt.offset is None else as_vector(pt.offset, f"config.points[{i}].offset", 3)
+                self._ext_foot[i] = 2  # "base": always counted as stance-side
+                self._base_points.append((i, off))
+                self.point_names.append(pt.name or f"base_point{i}")
+                continue
             if pt.foot not in FEET:
-                raise InputError(f"config.points[{i}].foot={pt.foot!r} but must be one of {FEET}")
+                raise InputError(f"config.points[{i}].foot={pt.foot!r} but must be one of {(*FEET, 'base')}")
             f = FEET.index(pt.foot)
             self._ext_foot[i] = f
             idx = np.flatnonzero(self._point_foot == f)
@@ -240,6 +249,15 @@ class LegMomentumObserver:
             jf = robot.foot_jac[f]
             jac[i] = (jf[:3] - _skew(r_off) @ jf[3:]) @ robot.T_inv
             pos[i] = robot.foot_pos[f] + r_off
+        for i, offset in self._base_points:
+            # world velocity of a base point: R v_b + (R w_b) x (R p) = R v_b - [R p]x R w_b (Pinocchio v)
+            R = robot.R_base
+            r_off = R @ offset
+            jb = np.zeros((3, nv))
+            jb[:, :3] = R
+            jb[:, 3:6] = -_skew(r_off) @ R
+            jac[i] = jb @ robot.T_inv
+            pos[i] = robot.q[:3] + r_off
         return jac, pos
 
     def _feet_in_contact(self, contact) -> np.ndarray:
@@ -277,7 +295,7 @@ class LegMomentumObserver:
         if info != 0:
             f_vec = np.linalg.lstsq(a, jj @ F_hat, rcond=None)[0]
         f_hat = f_vec.reshape(-1, 3)
-        in_contact = feet[self._ext_foot]
+        in_contact = np.append(feet, True)[self._ext_foot]
         f_st = f_hat * in_contact[:, None]
         f_sw = f_hat - f_st
         tau_st = f_st.reshape(-1) @ jac_flat
