@@ -85,24 +85,34 @@ class StepPlan:
     nominal: NominalStep
 
 
+_F64 = np.dtype(np.float64)
+_isfinite = math.isfinite
+
+
 def _pair(value, name: str) -> tuple[float, float]:
     """Two finite floats from a length-2 sequence (faster than a numpy round trip for the 500 Hz path)."""
     if isinstance(value, np.ndarray):
         if value.shape != (2,):
             raise InputError(f"{name} has shape {value.shape} but should be (2,)")
-        a, b = float(value[0]), float(value[1])
+        if value.dtype is _F64:
+            a, b = value.tolist()  # Python floats, the values of float(value[0]), float(value[1])
+        else:
+            a, b = float(value[0]), float(value[1])
     else:
         try:
             a, b = value
-            a, b = float(a), float(b)
+            if type(a) is not float or type(b) is not float:
+                a, b = float(a), float(b)
         except (TypeError, ValueError) as err:
             raise InputError(f"{name}={value!r} but should be two numbers, shape (2,)") from err
-    if not (math.isfinite(a) and math.isfinite(b)):
+    if not (_isfinite(a) and _isfinite(b)):
         raise InputError(f"{name}={value!r} contains NaN or inf")
     return a, b
 
 
 def _scalar(value, name: str) -> float:
+    if type(value) is float and _isfinite(value):
+        return value  # the common case, as as_scalar would return it
     return as_scalar(value, name)
 
 
@@ -144,6 +154,12 @@ class DCMStepPlanner:
         self._rel_yaws = np.zeros(n_s)
         self._nominal_x = np.zeros(self.n_var)
         self._cache: dict[tuple, tuple] = {}
+        self._rel_yaws_list: list[float] = self._rel_yaws.tolist()
+        # The entries of the QP data that change every tick (the rest changes only with the side/command).
+        self._a_eta = self.qp.A[:2, self._i_eta]
+        self._h_eta = self.qp.h[-2:]
+        self._t_min = float(cfg.t_min)
+        self._t_max = float(cfg.t_max)
 
     #: Number of (stance side, command) problem structures kept, so that alternating feet at a constant
     #: command costs a few array copies instead of a rebuild at every touchdown.
@@ -181,6 +197,7 @@ class DCMStepPlanner:
             np.copyto(qp.G, G)
             np.copyto(qp.h, h)
             qp.b[:] = 0.0
+        self._rel_yaws_list = self._rel_yaws.tolist()
         self._key = key
         self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
         qp.reset()
@@ -284,13 +301,35 @@ class DCMStepPlanner:
             raise InputError(f"t0={t0} but must be >= 0 (time elapsed in the current step)")
         if stance_side not in ("right", "left"):
             raise InputError(f"stance_side={stance_side!r} but must be 'right' or 'left'")
-        if isinstance(command, tuple) and len(command) == 3 and all(type(c) is float for c in command):
-            cmd = command
-        else:
+        cmd = command
+        if not (isinstance(cmd, tuple) and len(cmd) == 3):
             cmd = _command(command)
-        if self._key != (stance_side, cmd):
+        else:
+            c0, c1, c2 = cmd
+            if type(c0) is not float or type(c1) is not float or type(c2) is not float:
+                cmd = _command(command)
+        return self._plan_checked(xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd)
+
+    def _plan_checked(
+        self,
+        xi_x: float,
+        xi_y: float,
+        p0x: float,
+        p0y: float,
+        yaw: float,
+        stance_side: str,
+        t0: float,
+        cmd: tuple[float, float, float],
+    ) -> StepPlan:
+        """Private fast path: :meth:`plan` without its input checks.
+
+        Every argument must already be a finite Python float, ``t0 >= 0``, ``stance_side`` in
+        ``("right", "left")`` and ``cmd`` a tuple of three finite floats (what :meth:`plan` passes).
+        """
+        key = self._key
+        if key is None or key[0] != stance_side or key[1] != cmd:
             self._load(stance_side, cmd)
-        cfg, omega = self.config, self.omega
+        omega = self.omega
         # Current DCM offset in the stance heading frame, brought back to the start of the step (eq 21).
         c, s = math.cos(yaw), math.sin(yaw)
         dx, dy = xi_x - p0x, xi_y - p0y
@@ -298,14 +337,15 @@ class DCMStepPlanner:
         b0x = (c * dx + s * dy) * decay
         b0y = (-s * dx + c * dy) * decay
         qp = self.qp
-        i_eta = self._i_eta
-        qp.A[0, i_eta] = -b0x
-        qp.A[1, i_eta] = -b0y
-        t_lo = max(cfg.t_min, t0)
-        t_hi = max(cfg.t_max, t_lo)
+        a_eta = self._a_eta  # views of qp.A[:2, i_eta] and qp.h[-2:], set once
+        a_eta[0] = -b0x
+        a_eta[1] = -b0y
+        t_lo = t0 if t0 > self._t_min else self._t_min  # max(t_min, t0)
+        t_hi = t_lo if t_lo > self._t_max else self._t_max  # max(t_max, t_lo)
         eta_lo, eta_hi = math.exp(omega * t_lo), math.exp(omega * t_hi)
-        qp.h[-2] = eta_hi
-        qp.h[-1] = -eta_lo
+        h_eta = self._h_eta
+        h_eta[0] = eta_hi
+        h_eta[1] = -eta_lo
         res = qp.solve()
         frame = (p0x, p0y, yaw, stance_side, cmd)
         if res.found:
@@ -315,34 +355,49 @@ class DCMStepPlanner:
             x = res.x
         else:
             x = self._nominal_x.copy()
+            i_eta = self._i_eta
             x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
         return self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
 
     def _output(self, x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res) -> StepPlan:
         n_s = self.horizon
-        i_eta = self._i_eta
-        eta = float(x[i_eta])
+        xs = x.tolist()
+        eta = xs[-1]
         T = math.log(eta) / self.omega
-        # Rows of ``pairs`` alternate p_k, b_k (local frame); one product rotates them all to the world frame.
-        pairs = x[:i_eta].reshape(2 * n_s, 2) @ np.array([[c, s], [-s, c]])
-        footholds = pairs[0::2] + (p0x, p0y)
-        offsets = pairs[1::2]
+        # x alternates p_k, b_k (local frame): rotate them to the world frame in Python floats (a handful of
+        # numpy calls cost more than the arithmetic), then one array holds footholds, offsets, yaws, dcm_end.
+        ms = -s
+        out = []
+        app = out.append
+        for j in range(0, 4 * n_s, 4):
+            px, py = xs[j], xs[j + 1]
+            app(p0x + (px * c + py * ms))
+            app(p0y + (px * s + py * c))
+        for j in range(2, 4 * n_s, 4):
+            bx, by = xs[j], xs[j + 1]
+            app(bx * c + by * ms)
+            app(bx * s + by * c)
+        for rel in self._rel_yaws_list:
+            app(yaw + rel)
         ex, ey = b0x * eta, b0y * eta
-        dcm_end = np.array([p0x + c * ex - s * ey, p0y + s * ex + c * ey])
+        app(p0x + c * ex - s * ey)
+        app(p0y + s * ex + c * ey)
+        arr = np.array(out)
+        n2 = 2 * n_s
         return StepPlan(
-            footholds=footholds,
-            offsets=offsets,
-            yaws=yaw + self._rel_yaws,
-            sides=self._sides,
-            T=T,
-            eta=eta,
-            time_remaining=T - t0,
-            dcm_end=dcm_end,
-            found=res.found,
-            status=res.status,
-            solve_time_s=res.solve_time_s,
-            iterations=res.iterations,
-            nominal=self._nominal,
+            arr[:n2].reshape(n_s, 2),
+            arr[n2 : 2 * n2].reshape(n_s, 2),
+            arr[2 * n2 : 2 * n2 + n_s],
+            self._sides,
+            T,
+            eta,
+            T - t0,
+            arr[2 * n2 + n_s :],
+            res.found,
+            res.status,
+            res.solve_time_s,
+            res.iterations,
+            self._nominal,
         )
 
 
