@@ -187,6 +187,7 @@ class PinocchioRobot:
         self._zero_a = np.zeros(nv)
         self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._coriolis_stale = False
+        self._coriolis_c_stale = False
         # CoM-coordinate scratch: the skew matrix of the base angular velocity, M T^-1 dT/dt, R^T [X B].
         self._skew = np.zeros((3, 3))
         self._MTiTd = np.zeros((nv, nv))
@@ -316,6 +317,7 @@ class PinocchioRobot:
             pin.computeCentroidalMapTimeVariation(model, data, q, v)
             pin.forwardKinematics(model, data, q, v, self._zero_a)
         self._coriolis_stale = True
+        self._coriolis_c_stale = True
         M = self.M
         np.copyto(M, self._d_M)  # upper triangle filled by crba
         np.copyto(M, M.T, where=self._lower)
@@ -404,10 +406,16 @@ class PinocchioRobot:
         np.subtract(drift, self._drift_tmp, out=self.point_drift_c.reshape(-1))
 
     def _update_coriolis(self) -> None:
-        """``computeCoriolisMatrix`` at the state of the last update, and ``C_c = T^-T (C - M T^-1 dT/dt) T^-1``."""
+        """``computeCoriolisMatrix`` at the state of the last update (``C``; ``C_c`` follows on its access)."""
         self._coriolis_stale = False
         pin.computeCoriolisMatrix(self.model, self.data, self.q, self.v)
         self._C[:] = self.data.C
+
+    def _update_coriolis_c(self) -> None:
+        """``C_c = T^-T (C - M T^-1 dT/dt) T^-1`` from :attr:`C` at the state of the last update."""
+        if self._coriolis_stale:
+            self._update_coriolis()
+        self._coriolis_c_stale = False
         Ti = self.T_inv
         np.matmul(Ti.T, (self._C - self._MTiTd) @ Ti, out=self._C_c)
 
@@ -425,10 +433,10 @@ class PinocchioRobot:
     def C_c(self) -> np.ndarray:  # noqa: N802
         """Coriolis matrix in CoM coordinates (eq 4), ``T^-T (C - M T^-1 dT/dt) T^-1``.
 
-        Computed on first access after an update, with :attr:`C`.
+        Computed on first access after an update (with :attr:`C` if that is stale too).
         """
-        if self._coriolis_stale:
-            self._update_coriolis()
+        if self._coriolis_c_stale:
+            self._update_coriolis_c()
         return self._C_c
 
     # ------------------------------------------------------------------ helpers

@@ -187,6 +187,16 @@ class LegMomentumObserver:
             weights[i, idx] = w
         self._weights = weights
         self._foot_points = [self._point_foot == k for k in range(2)]
+        # per-tick scratch and precomputed masks of the fast path in update()
+        self._foot_mask = np.array(self._foot_points, dtype=bool).reshape(2, n_p)
+        self._feet3 = np.ones(3, dtype=bool)  # (right, left, base=True), indexed by _ext_foot
+        self._centroids_only = not self._frame_points and not self._base_points
+        self._exact_fast = cfg.formulation == "exact" and hasattr(robot, "Tdot") and hasattr(robot, "v")
+        self._p = np.zeros(self.nv)
+        self._y = np.zeros(self.nv)
+        self._tmp_nv = np.zeros(self.nv)
+        self._known = np.zeros(self.nj)
+        self._tmp_nj = np.zeros(self.nj)
         self._damping_vec = np.zeros(self.nj)
         if cfg.use_joint_damping:
             d = getattr(robot, "damping", None)
@@ -225,6 +235,9 @@ class LegMomentumObserver:
             raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
         if not math.isfinite(f.sum()):
             raise InputError("f_gr contains NaN or inf")
+        if self._exact_fast:
+            k, known = self._exact_inputs(tau, f)
+            return k.copy(), known.copy()
         nu = robot.nu
         qd = nu[6:]
         ground = f.reshape(-1) @ robot.point_jac_c.reshape(3 * n_p, -1)[:, 6:]  # J_st,j^T f_gr
@@ -237,6 +250,29 @@ class LegMomentumObserver:
             known = robot.C_c[:, 6:].T @ nu
         known = known + tau + ground - self._damping_vec * qd
         return k, known
+
+    def _exact_inputs(self, tau: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(k, known)`` of the exact formulation from checked ``tau`` and ``f_gr`` (views of scratch arrays).
+
+        ``(C_c^T nu)_j`` without forming ``C_c``: with ``C_c = T^-T (C - M T^-1 dT/dt) T^-1`` and
+        ``T^-1 nu = v``, ``C_c^T nu = T^-T (C^T v - dT/dt^T p)`` where ``p = T^-T M v = M_c nu``.
+        """
+        robot = self.robot
+        nu = robot.nu
+        p = self._p
+        np.dot(robot.M_c, nu, out=p)  # generalized momentum M_c nu; its joint rows are k
+        y = self._y
+        np.dot(robot.v, robot.C, out=y)  # C^T v
+        np.dot(p, robot.Tdot, out=self._tmp_nv)  # dT/dt^T p
+        y -= self._tmp_nv
+        known = self._known
+        np.dot(y, robot.T_inv[:, 6:], out=known)  # (C_c^T nu)_j
+        known += tau
+        n_p = self._point_foot.shape[0]
+        known += f.reshape(-1) @ robot.point_jac_c.reshape(3 * n_p, -1)[:, 6:]  # J_st,j^T f_gr
+        np.multiply(self._damping_vec, nu[6:], out=self._tmp_nj)
+        known -= self._tmp_nj
+        return p[6:], known
 
     def external_jacobian(self) -> tuple[np.ndarray, np.ndarray]:
         """Jacobians (CoM coordinates, n_ext x 3 x nv) and world positions (n_ext x 3) of the points."""
@@ -266,7 +302,7 @@ class LegMomentumObserver:
         if c.shape == (2,):
             return c
         if c.shape == (n_p,):
-            return np.array([c[m].any() for m in self._foot_points])
+            return (self._foot_mask & c).any(axis=1)
         raise InputError(f"contact has shape {c.shape} but should be (2,) per foot or ({n_p},) per point")
 
     def update(self, tau, f_gr, contact) -> LegEstimate:
@@ -285,17 +321,43 @@ class LegMomentumObserver:
             InputError: wrongly shaped or non-finite inputs.
         """
         feet = self._feet_in_contact(contact)
-        k, known = self.momentum_and_known_force(tau, f_gr)
-        F_hat = self.observer.update(k, known)
-        jac, pos = self.external_jacobian()
-        jac_flat = jac.reshape(-1, self.nv)
+        if self._exact_fast:
+            nj = self.nj
+            tau = np.asarray(tau, dtype=float)
+            if tau.shape != (nj,) or not math.isfinite(tau.sum()):
+                as_vector(tau, "tau", nj)  # raises with the message
+            n_p = self._point_foot.shape[0]
+            f = np.asarray(f_gr, dtype=float)
+            if f.shape not in ((n_p, 3), (3 * n_p,)):
+                raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
+            if not math.isfinite(f.sum()):
+                raise InputError("f_gr contains NaN or inf")
+            k, known = self._exact_inputs(tau, f)
+            if not math.isfinite(k.sum() + known.sum()):
+                F_hat = self.observer.update(k, known)  # raises with the message
+            F_hat = self.observer._step(k, known)
+        else:
+            k, known = self.momentum_and_known_force(tau, f_gr)
+            F_hat = self.observer.update(k, known)
+        robot = self.robot
+        if self._centroids_only:
+            n_p, _, nv = robot.point_jac_c.shape
+            jac_flat = (self._weights @ robot.point_jac_c.reshape(n_p, 3 * nv)).reshape(-1, nv)
+            pos = self._weights @ robot.point_pos
+        else:
+            jac, pos = self.external_jacobian()
+            jac_flat = jac.reshape(-1, self.nv)
         jj = jac_flat[:, 6:]  # J_ext,j (3 n_ext x nj)
-        a = jj @ jj.T + self._lambda2_eye
-        _, f_vec, info = lapack.dposv(a, jj @ F_hat)  # eq 17, damped: (J J^T + lambda^2 I) f = J F_hat
+        a = jj @ jj.T
+        a += self._lambda2_eye
+        jf = jj @ F_hat
+        _, f_vec, info = lapack.dposv(a, jf)  # eq 17, damped: (J J^T + lambda^2 I) f = J F_hat
         if info != 0:
-            f_vec = np.linalg.lstsq(a, jj @ F_hat, rcond=None)[0]
+            f_vec = np.linalg.lstsq(a, jf, rcond=None)[0]
         f_hat = f_vec.reshape(-1, 3)
-        in_contact = np.append(feet, True)[self._ext_foot]
+        feet3 = self._feet3
+        feet3[:2] = feet
+        in_contact = feet3[self._ext_foot]
         f_st = f_hat * in_contact[:, None]
         f_sw = f_hat - f_st
         tau_st = f_st.reshape(-1) @ jac_flat

@@ -214,6 +214,10 @@ class MomentumObserver:
             )
         LOGGER.debug("MomentumObserver order %d, size %d, dt %g s, gains %s", r, self._size, self._dt, uniq.tolist())
         self._x = np.zeros((self._size, r))
+        self._x_spare = np.zeros((self._size, r))
+        self._tmp_nr = np.zeros((self._size, r))
+        self._tmp_n = np.zeros(self._size)
+        self._inv_dt = 1.0 / self._dt
         self._raw = np.zeros(self._size)
         self._k_prev = np.zeros(self._size)
         self._w_prev = np.zeros(self._size)
@@ -330,6 +334,10 @@ class MomentumObserver:
         n = self._size
         k = _fast_vector(momentum, "momentum", n)
         w = _fast_vector(known_force, "known_force", n)
+        return self._step(k, w)
+
+    def _step(self, k: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """:meth:`update` on checked inputs: float arrays of shape ``(size,)``, finite."""
         if not self._have_k:
             self._k_prev[:] = k
             self._w_prev[:] = w
@@ -338,19 +346,26 @@ class MomentumObserver:
         w_prev = self._w_prev if self._have_w else w
         d = self._raw
         np.subtract(k, self._k_prev, out=d)
-        d *= 1.0 / self._dt
+        d *= self._inv_dt
         if self._quadrature == "trapezoidal":
-            d -= 0.5 * (w + w_prev)
+            tmp = self._tmp_n
+            np.add(w, w_prev, out=tmp)
+            tmp *= 0.5
+            d -= tmp
         else:
             d -= w_prev if self._quadrature == "left" else w
         if self._phi is None:
-            x = self._x @ self._phi_t
+            # double buffer: the new state never aliases the old one (matmul's out= must not)
+            x = self._x_spare
+            np.matmul(self._x, self._phi_t, out=x)
         else:
             x = np.einsum("nij,nj->ni", self._phi, self._x)
-        x += d[:, None] * self._gamma
+        np.multiply(d[:, None], self._gamma, out=self._tmp_nr)
+        x += self._tmp_nr
+        self._x_spare = self._x
         self._x = x
-        self._k_prev[:] = k
-        self._w_prev[:] = w
+        np.copyto(self._k_prev, k)
+        np.copyto(self._w_prev, w)
         self._have_w = True
         return x[:, -1].copy()
 
