@@ -217,14 +217,8 @@ class LegMomentumObserver:
         """Restart: the next :meth:`update` takes its momentum as the start (no start-up transient)."""
         self.observer.reset()
 
-    def momentum_and_known_force(self, tau, f_gr) -> tuple[np.ndarray, np.ndarray]:
-        """The observer inputs at the robot's current state: ``(k, known_force)``, both (nj).
-
-        Args:
-            tau: applied joint torques (nj) [N m], model joint order.
-            f_gr: ground forces at the robot's contact points, world frame (n_points x 3 or 3 n_points) [N].
-        """
-        robot = self.robot
+    def _checked_inputs(self, tau, f_gr) -> tuple[np.ndarray, np.ndarray]:
+        """``tau`` (nj) and ``f_gr`` (n_points x 3 or 3 n_points) as float arrays, or :class:`InputError`."""
         nj = self.nj
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (nj,) or not math.isfinite(tau.sum()):
@@ -235,6 +229,18 @@ class LegMomentumObserver:
             raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
         if not math.isfinite(f.sum()):
             raise InputError("f_gr contains NaN or inf")
+        return tau, f
+
+    def momentum_and_known_force(self, tau, f_gr) -> tuple[np.ndarray, np.ndarray]:
+        """The observer inputs at the robot's current state: ``(k, known_force)``, both (nj).
+
+        Args:
+            tau: applied joint torques (nj) [N m], model joint order.
+            f_gr: ground forces at the robot's contact points, world frame (n_points x 3 or 3 n_points) [N].
+        """
+        robot = self.robot
+        tau, f = self._checked_inputs(tau, f_gr)
+        n_p = self._point_foot.shape[0]
         if self._exact_fast:
             k, known = self._exact_inputs(tau, f)
             return k.copy(), known.copy()
@@ -322,16 +328,7 @@ class LegMomentumObserver:
         """
         feet = self._feet_in_contact(contact)
         if self._exact_fast:
-            nj = self.nj
-            tau = np.asarray(tau, dtype=float)
-            if tau.shape != (nj,) or not math.isfinite(tau.sum()):
-                as_vector(tau, "tau", nj)  # raises with the message
-            n_p = self._point_foot.shape[0]
-            f = np.asarray(f_gr, dtype=float)
-            if f.shape not in ((n_p, 3), (3 * n_p,)):
-                raise InputError(f"f_gr has shape {f.shape} but should be ({n_p}, 3) or ({3 * n_p},)")
-            if not math.isfinite(f.sum()):
-                raise InputError("f_gr contains NaN or inf")
+            tau, f = self._checked_inputs(tau, f_gr)
             k, known = self._exact_inputs(tau, f)
             if not math.isfinite(k.sum() + known.sum()):
                 F_hat = self.observer.update(k, known)  # raises with the message
