@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
+from . import _qp_kernels as _qk
+from ._jit import use_jit
 from .exceptions import InputError, QPFailure, SolverNotFound
 
 __all__ = ["QPResult", "QPSolver", "available_solvers"]
@@ -112,6 +114,8 @@ class QPSolver:
         check_finite: check that ``P, q, A, b, G`` are finite and ``h, lb, ub`` contain no NaN before calling
             the backend (about 2 µs). Non-finite data give ``found=False, status="non_finite_data"``.
         solver_options: keyword arguments for the backend, merged over :data:`DEFAULT_SOLVER_OPTIONS`.
+        jit: run the finiteness and feasibility checks as compiled kernels (None: when Numba is available, see
+            :mod:`momentum_wbc._jit`); False uses the NumPy methods, the reference.
 
     Raises:
         InputError: a negative size or a non-integer size.
@@ -137,6 +141,7 @@ class QPSolver:
         feasibility_tol: float | None = 1e-6,
         check_finite: bool = True,
         solver_options: dict[str, Any] | None = None,
+        jit: bool | None = None,
     ):
         for name, val, low in (("n", n, 1), ("n_eq", n_eq, 0), ("n_in", n_in, 0)):
             if isinstance(val, bool) or not isinstance(val, int | np.integer) or val < low:
@@ -158,6 +163,7 @@ class QPSolver:
         self.n_solves = 0
         self.n_failures = 0
         self.last_result: QPResult | None = None
+        self._jit = use_jit(jit)
 
         nb = self.n if self.has_bounds else 0
         m = self.n_in + self.n_eq
@@ -277,6 +283,8 @@ class QPSolver:
         """
         if not self._r.size:
             return 0.0 if math.isfinite(float(x @ x)) else float("nan")
+        if self._jit and type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n,):
+            return _qk.max_violation(self._C, x, self._bu, self._bl, self._nb, self.n_in)
         np.copyto(self._bl_eq, self._b)
         if self._nb:
             np.copyto(self._r_box, x)
@@ -288,6 +296,8 @@ class QPSolver:
         return max(viol, 0.0) if math.isfinite(viol) or viol == -math.inf else float("nan")
 
     def _data_finite(self) -> bool:
+        if self._jit:
+            return _qk.data_finite(self._data, self._bnd)
         # A dot product propagates NaN and inf at the cost of one BLAS call. P, q, A, G must be finite;
         # b, h, lb, ub may hold +-inf (an infinite b is then caught as a constraint violation) but not NaN.
         return math.isfinite(float(self._ones @ self._data)) and not math.isnan(float(self._bnd @ self._bnd))

@@ -29,9 +29,11 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
+from .._jit import use_jit
 from .._validation import as_vector
 from ..exceptions import InputError
 from ..qp import QPSolver
+from . import _kernels as _k
 from .config import WBCConfig
 
 LOGGER = logging.getLogger(__name__)
@@ -90,11 +92,14 @@ class WeightedWBC:
     Args:
         robot: a :class:`~momentum_wbc.model.RobotModel` (its ``update`` is called by the user beforehand).
         config: gains and weights; defaults are the paper's simulation values.
+        jit: build the QP with the compiled kernels of ``wbc/_kernels.py`` (None: when Numba is available, see
+            :mod:`momentum_wbc._jit`); False keeps the NumPy path, the reference the kernels are tested against.
     """
 
-    def __init__(self, robot, config: WBCConfig | None = None):
+    def __init__(self, robot, config: WBCConfig | None = None, *, jit: bool | None = None):
         self.robot = robot
         self.config = config or WBCConfig()
+        self._jit = use_jit(jit)
         cfg = self.config
         self.nv = robot.nv
         self.nj = robot.nj
@@ -151,6 +156,14 @@ class WeightedWBC:
         self._err = np.empty(6)
         self._derr = np.empty(6)
         self._acc = np.empty(6)
+        # Compiled path: swing-row indices as one (2, n_sw) array, the points of each foot as a mask.
+        self._sw_index2 = np.ascontiguousarray(np.stack(self._swing_index), dtype=np.int64)
+        self._foot_mask = np.zeros((2, self.n_p), dtype=np.bool_)
+        for f in range(2):
+            self._foot_mask[f, robot.foot_point_index[f]] = True
+        self._sqrt_w = np.zeros(m)
+        self._prm = np.zeros(_k.N_PRM)
+        self._no_ref = np.zeros(3 * self.n_p)
 
     def __setstate__(self, state: dict) -> None:
         """Restore a pickled or deep-copied WBC: the CoM block is a view of the task matrix."""
@@ -289,7 +302,7 @@ class WeightedWBC:
         Returns:
             The :class:`WBCSolution`; never NaN (fallback on QP failure, see :meth:`fallback_torque`).
         """
-        robot, cfg, qp = self.robot, self.config, self.qp
+        cfg, qp = self.config, self.qp
         nv, n_p, i_f = self.nv, self.n_p, self.i_f
         stance = np.asarray(stance_mask, dtype=bool)
         if stance.shape != (n_p,):
@@ -306,6 +319,45 @@ class WeightedWBC:
             t_ext = t_ext + t_sw
         compensate_swing = compensate_swing and cfg.swing_compensation != "inverse_dynamics"
 
+        build = self._build_compiled if self._jit else self._build_numpy
+        w_des, swing_acc_des, compensation = build(
+            stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing and tau_ext_swing is not None
+        )
+        result = qp.solve()
+        used_fallback = False
+        if result.found and result.x is not None:
+            zeta = result.x
+            self._prev_solution = zeta.copy()
+        else:
+            self.n_failures += 1
+            used_fallback = True
+            zeta = self._prev_solution
+            LOGGER.warning("WBC QP failed (%s); falling back", result.status)
+        if zeta is None:
+            tau_ff = self.fallback_torque()
+            nu_dot = np.zeros(nv)
+            forces = np.zeros((n_p, 3))
+        else:
+            nu_dot = zeta[:nv].copy()
+            forces = zeta[i_f:].reshape(n_p, 3).copy()
+            tau_ff = self.feedforward_torque(nu_dot, forces, t_ext)
+        return WBCSolution(
+            nu_dot=nu_dot,
+            forces=forces,
+            tau_ff=tau_ff,
+            found=bool(result.found),
+            used_fallback=used_fallback,
+            status=str(result.status),
+            solve_time_s=float(result.solve_time_s),
+            w_des=w_des,
+            swing_acc_des=swing_acc_des,
+            swing_compensation=compensation,
+        )
+
+    def _build_numpy(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing):
+        """Fill the QP of eq 39 with NumPy (the reference path); returns ``(w_des, swing_acc_des, compensation)``."""
+        robot, cfg, qp = self.robot, self.config, self.qp
+        nv, n_p, i_f = self.nv, self.n_p, self.i_f
         Jc_flat = robot.point_jac_c.reshape(3 * n_p, nv)  # (3 n_p, nv): point k's rows are 3k..3k+2
         drift_flat = robot.point_drift_c.reshape(-1)
         At, bt = self._A_task, self._b_task
@@ -349,7 +401,7 @@ class WeightedWBC:
                     + cfg.kp_swing * (pos_ref.take(rows) - pos_flat.take(rows))
                     + (cfg.kd_swing * (vel_ref.take(rows) - xd))
                 )
-                if compensate_swing and tau_ext_swing is not None:
+                if compensate_swing:
                     J_st = robot.point_jac_c[stance].reshape(-1, nv)
                     compensation = self._swing_compensation(J_st, J_rows, t_sw)
                     acc_cmd = acc_cmd - compensation
@@ -381,36 +433,48 @@ class WeightedWBC:
         np.copyto(qp.lb, lb)
         np.copyto(qp.ub, ub)
 
-        result = qp.solve()
-        used_fallback = False
-        if result.found and result.x is not None:
-            zeta = result.x
-            self._prev_solution = zeta.copy()
+        return w_des, swing_acc_des, compensation
+
+    def _build_compiled(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing):
+        """:meth:`_build_numpy` through the compiled :func:`~momentum_wbc.wbc._kernels.build_qp`."""
+        robot, cfg, qp = self.robot, self.config, self.qp
+        err, derr, acc = self._err, self._derr, self._acc
+        err[:3] = com_ref.pos
+        err[3:] = pin.log3(com_ref.rot @ robot.R_base.T)
+        derr[:3] = com_ref.vel
+        derr[3:] = com_ref.omega
+        acc[:3] = com_ref.acc
+        acc[3:] = com_ref.domega
+        if swing_ref is None:
+            pos_ref = vel_ref = acc_ref = self._no_ref
         else:
-            self.n_failures += 1
-            used_fallback = True
-            zeta = self._prev_solution
-            LOGGER.warning("WBC QP failed (%s); falling back", result.status)
-        if zeta is None:
-            tau_ff = self.fallback_torque()
-            nu_dot = np.zeros(nv)
-            forces = np.zeros((n_p, 3))
-        else:
-            nu_dot = zeta[:nv].copy()
-            forces = zeta[i_f:].reshape(n_p, 3).copy()
-            tau_ff = self.feedforward_torque(nu_dot, forces, t_ext)
-        return WBCSolution(
-            nu_dot=nu_dot,
-            forces=forces,
-            tau_ff=tau_ff,
-            found=bool(result.found),
-            used_fallback=used_fallback,
-            status=str(result.status),
-            solve_time_s=float(result.solve_time_s),
-            w_des=w_des,
-            swing_acc_des=swing_acc_des,
-            swing_compensation=compensation,
-        )
+            size = 3 * self.n_p
+            pos_ref, vel_ref, acc_ref = (
+                _flat(swing_ref[0], 0, size),
+                _flat(swing_ref[1], 1, size),
+                _flat(swing_ref[2], 2, size),
+            )
+        prm = self._prm
+        prm[:] = (
+            cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, cfg.w_orientation, cfg.fz_min, cfg.fz_max,
+            cfg.k_angular_momentum,
+        )  # fmt: skip
+        momentum = cfg.angular_task == "momentum"
+        w_des = np.empty(6)
+        swing_acc_des = np.empty(2 * self.n_sw)
+        comp = np.empty(self.n_sw)
+        flags = _k.build_qp(
+            robot.M_c, robot.h_c, robot.point_jac_c, robot.point_drift_c, robot.point_pos, robot.nu, robot.hg,
+            robot.com, err, derr, acc, acc[3:], stance, swing_ref is not None, pos_ref, vel_ref, acc_ref,
+            self._sw_index2, self._foot_mask, t_st, t_sw, t_ext, compensate_swing,
+            momentum and cfg.w_orientation > 0, momentum, cfg.decoupled_dynamics, _param(cfg.kp_com, 6),
+            _param(cfg.kd_com, 6), _param(cfg.w_com, 6), _param(cfg.kp_orientation, 3),
+            _param(cfg.kd_orientation, 3), prm, self._mg, self._reg, self._A_task, self._b_task, self._sqrt_w,
+            qp.P, qp.q, qp.A, qp.b, qp.lb, qp.ub, w_des, swing_acc_des, comp,
+        )  # fmt: skip
+        if flags < 0:  # singular eq-33 systems: the reference path (LAPACK) decides what happens
+            return self._build_numpy(stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing)
+        return w_des, swing_acc_des, (comp if flags & 4 else np.zeros(0))
 
     def feedforward_torque(self, nu_dot: np.ndarray, forces: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
         """Eq 40: ``tau_ff = M_q qdd + (C nu)_q - J_st,j^T f - J_ext,j^T f_ext`` (joint rows).
@@ -418,6 +482,13 @@ class WeightedWBC:
         The plant's known viscous joint damping is added.
         """
         robot = self.robot
+        if self._jit:
+            tau = np.empty(self.nj)
+            _k.feedforward_torque(
+                robot.M_c, robot.h_c, robot.point_jac_c, nu_dot, forces, tau_ext, robot.damping, robot.v,
+                self.config.decoupled_dynamics, tau,
+            )  # fmt: skip
+            return tau
         Mj = robot.M_c[6:]
         if self.config.decoupled_dynamics:
             tau = robot.M_c[6:, 6:] @ nu_dot[6:]
@@ -455,3 +526,23 @@ def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if info != 0:
         return np.linalg.solve(a, b)
     return x
+
+
+def _param(x, size: int) -> np.ndarray:
+    """A gain or weight of the config as a float64 vector of ``size`` (a scalar is broadcast)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (size,):
+        return x
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0:
+        return np.full(size, float(arr))
+    return as_vector(arr, "config gain", size)
+
+
+def _flat(x, i: int, size: int) -> np.ndarray:
+    """Swing reference ``swing_ref[i]`` (n_p x 3) as a contiguous float64 vector of ``size``."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.size == size and x.flags.c_contiguous:
+        return x.reshape(-1)
+    arr = np.ascontiguousarray(x, dtype=float).reshape(-1)
+    if arr.size != size:
+        raise InputError(f"swing_ref[{i}] has {arr.size} entries but should have {size} (n_points x 3)")
+    return arr

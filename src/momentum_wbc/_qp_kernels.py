@@ -1,0 +1,50 @@
+"""Compiled checks of :class:`~momentum_wbc.qp.QPSolver` (the NumPy methods in ``qp.py`` are the reference)."""
+
+from __future__ import annotations
+
+import math
+
+from ._jit import njit
+
+
+@njit
+def data_finite(data, bnd):  # pragma: no cover - compiled
+    """``QPSolver._data_finite``: ``P, q, C`` (``data``) all finite and the bounds (``bnd``) free of NaN."""
+    for i in range(data.shape[0]):
+        if not math.isfinite(data[i]):
+            return False
+    for i in range(bnd.shape[0]):
+        if math.isnan(bnd[i]):
+            return False
+    return True
+
+
+@njit
+def max_violation(C, x, bu, bl, nb, n_in):  # pragma: no cover - compiled
+    """``QPSolver.max_violation``: largest violation of ``bl <= [x_box; C x] <= bu`` (NaN if not finite).
+
+    The equality rows' lower bounds are first set to their upper bounds (``b``), as the NumPy method does.
+    """
+    m = C.shape[0]
+    for i in range(nb + n_in, nb + m):
+        bl[i] = bu[i]
+    viol = -math.inf
+    for i in range(nb + m):
+        if i < nb:
+            r = x[i]
+        else:
+            r = 0.0
+            row = i - nb
+            for c in range(C.shape[1]):
+                r += C[row, c] * x[c]
+        d1 = r - bu[i]
+        d2 = bl[i] - r
+        if math.isnan(d1) or math.isnan(d2):
+            return math.nan
+        if d1 > viol:
+            viol = d1
+        if d2 > viol:
+            viol = d2
+    if math.isfinite(viol) or viol == -math.inf:
+        return max(viol, 0.0)
+    return math.nan

@@ -1,0 +1,393 @@
+"""Compiled kernels of :class:`~momentum_wbc.wbc.WeightedWBC`.
+
+The NumPy path in ``weighted_wbc.py`` is the reference; ``tests/test_jit_wbc.py`` runs both on the same inputs.
+
+:func:`build_qp` fills the QP of eq 39 in place: the desired CoM wrench of eq 25, the stacked least-squares
+tasks (CoM wrench eq 27, base orientation, stance no-slip eq 36, swing rows eqs 28/33/34), the cost
+``P = R + A^T W A``, ``q = -A^T W b``, the CoM rows of the dynamics (eq 37) and the box bounds of eq 38.
+:func:`feedforward_torque` is eq 40. They exploit the tasks' structure: the CoM-wrench rows touch only the force
+columns and every other task row only the acceleration columns, so ``A^T W A`` is block diagonal and rows of
+zero weight are skipped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import njit
+
+# Indices of the scalar parameter vector ``prm`` of build_qp.
+P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_W_ORI, P_FZ_MIN, P_FZ_MAX, P_K_AM, N_PRM = range(9)
+
+
+@njit
+def _lu_factor(a, piv):  # pragma: no cover - compiled
+    """LU factorization with partial pivoting in place (LAPACK ``dgetrf``'s algorithm); False if singular.
+
+    For the 16 x 16 systems here a loop beats the LAPACK call's overhead.
+    """
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            f = a[i, k] * inv
+            a[i, k] = f
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@njit
+def _lu_solve(a, piv, x):  # pragma: no cover - compiled
+    """Solve ``A x = b`` in place from :func:`_lu_factor`'s output (``x`` holds ``b`` on entry)."""
+    n = a.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            x[k], x[p] = x[p], x[k]
+    for i in range(n):
+        s = x[i]
+        for j in range(i):
+            s -= a[i, j] * x[j]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for j in range(i + 1, n):
+            s -= a[i, j] * x[j]
+        x[i] = s / a[i, i]
+
+
+@njit
+def swing_compensation(J_st, J_sw, M_c, tau_sw, out):  # pragma: no cover - compiled
+    """Eq 33's ``J_sw M_c^-1 P tau_sw`` with ``P = I - J_st^+ J_st`` and ``M_c = P M + I - P`` into ``out``.
+
+    Mirrors ``WeightedWBC._swing_compensation`` (the same 1e-9 regularisation of ``J_st J_st^T``), with
+    ``J_st^+ J_st = J_st^T (J_st J_st^T + 1e-9 I)^-1 J_st``. Returns False if a system is singular (``out`` is
+    then untouched).
+    """
+    nv = M_c.shape[0]
+    k = J_st.shape[0]
+    P = np.zeros((nv, nv))
+    for i in range(nv):
+        P[i, i] = 1.0
+    if k > 0:
+        JJt = np.empty((k, k))
+        for i in range(k):
+            for j in range(i, k):
+                s = 0.0
+                for c in range(nv):
+                    s += J_st[i, c] * J_st[j, c]
+                JJt[i, j] = s
+                JJt[j, i] = s
+            JJt[i, i] += 1e-9
+        piv = np.empty(k, dtype=np.int64)
+        if not _lu_factor(JJt, piv):
+            return False
+        X = np.empty((nv, k))  # row c: (J J^T + reg)^-1 J[:, c]
+        for c in range(nv):
+            for i in range(k):
+                X[c, i] = J_st[i, c]
+            _lu_solve(JJt, piv, X[c])
+        for r in range(k):  # P -= J^T X^T, rank-1 updates along rows
+            for i in range(nv):
+                f = J_st[r, i]
+                if f != 0.0:
+                    for j in range(nv):
+                        P[i, j] -= f * X[j, r]
+    Mproj = np.empty((nv, nv))
+    for i in range(nv):
+        for j in range(nv):
+            Mproj[i, j] = -P[i, j]
+        Mproj[i, i] += 1.0
+        for c in range(nv):
+            f = P[i, c]
+            if f != 0.0:
+                for j in range(nv):
+                    Mproj[i, j] += f * M_c[c, j]
+    x = np.empty(nv)
+    for i in range(nv):
+        s = 0.0
+        for c in range(nv):
+            s += P[i, c] * tau_sw[c]
+        x[i] = s
+    pivm = np.empty(nv, dtype=np.int64)
+    if not _lu_factor(Mproj, pivm):
+        return False
+    _lu_solve(Mproj, pivm, x)
+    for r in range(J_sw.shape[0]):
+        s = 0.0
+        for c in range(nv):
+            s += J_sw[r, c] * x[c]
+        out[r] = s
+    return True
+
+
+@njit
+def build_qp(
+    M_c,
+    h_c,
+    Jc,
+    dc,
+    ppos,
+    nu,
+    hg,
+    com,
+    err,
+    derr,
+    acc6,
+    domega,
+    stance,
+    have_swing_ref,
+    pos_ref,
+    vel_ref,
+    acc_ref,
+    sw_index,
+    foot_mask,
+    t_st,
+    t_sw,
+    t_ext,
+    compensate,
+    orientation,
+    momentum_task,
+    decoupled,
+    kp_com,
+    kd_com,
+    w_com,
+    kp_ori,
+    kd_ori,
+    prm,
+    mg,
+    reg,
+    At,
+    bt,
+    sqrt_w,
+    P,
+    g,
+    A,
+    b,
+    lb,
+    ub,
+    w_out,
+    swing_acc,
+    comp,
+):  # pragma: no cover - compiled
+    """Fill the QP of eq 39 (``P, g, A, b, lb, ub``) at the robot's current update; mirrors ``WeightedWBC.solve``.
+
+    Args (arrays are written in place where noted):
+        M_c, h_c: CoM-coordinate mass matrix and bias (eq 4). Jc, dc: point Jacobians (n_p, 3, nv) and drifts
+        (n_p, 3) in CoM coordinates. ppos: point positions (n_p, 3). nu, hg, com: CoM-coordinate velocity,
+        centroidal momentum, CoM position. err, derr: CoM pose error (the rotational part already set to
+        ``log(R_ref R^T)``) and velocity error, completed here from ``com`` / ``nu`` (their first 3 entries are
+        the position / velocity references on entry). acc6, domega: reference accelerations of eq 25.
+        stance: bool per point. have_swing_ref: swing references given. pos_ref, vel_ref, acc_ref: flat swing
+        references (3 n_p). sw_index: (2, n_sw) flat indices of the swing rows per foot; foot_mask: (2, n_p)
+        points of each foot. t_st, t_sw, t_ext:
+        stance, swing and dynamics-row external generalized forces. compensate: apply eq 33. orientation,
+        momentum_task, decoupled: the WBCConfig switches. kp_com ... kd_ori: gains; prm: the scalars indexed by
+        ``P_*``; mg: weight vector m g; reg: diagonal of R. At, bt, sqrt_w: task scratch (written).
+        w_out: eq 25's wrench (written). swing_acc: eq 33's accelerations (written). comp: eq 33's correction
+        (written when computed).
+
+    Returns:
+        ``1 * right swinging + 2 * left swinging + 4 * compensation computed``, or -1 if eq 33's systems are
+        singular (the caller then builds with NumPy, whose ``numpy.linalg.solve`` raises as before).
+    """
+    nv = M_c.shape[0]
+    n_p = Jc.shape[0]
+    n = P.shape[0]
+    i_f = nv
+    n_sw = sw_index.shape[1]
+    r_st = 9
+    r_sw = 9 + 3 * n_p
+    # --- eq 25 and the errors
+    for a in range(3):
+        err[a] -= com[a]
+        derr[a] -= nu[a]
+        derr[3 + a] -= nu[3 + a]
+    for r in range(6):
+        s = 0.0
+        for c in range(3):
+            s += M_c[r, c] * acc6[c]
+        for c in range(3):
+            s += M_c[r, 3 + c] * acc6[3 + c]
+        w_out[r] = kp_com[r] * err[r] + kd_com[r] * derr[r] + s
+    for a in range(3):
+        w_out[a] -= mg[a]
+    if momentum_task:
+        for a in range(3):
+            w_out[3 + a] = -prm[P_K_AM] * hg[3 + a]
+    # --- CoM wrench task (eq 27): force columns only
+    for r in range(6):
+        for k in range(n_p):
+            for a in range(3):
+                At[r, i_f + 3 * k + a] = Jc[k, a, r]
+        bt[r] = w_out[r] - t_st[r]
+    # --- orientation task (columns 3:6, identity, set once by the caller)
+    for a in range(3):
+        bt[6 + a] = kp_ori[a] * err[3 + a] + kd_ori[a] * derr[3 + a] + domega[a] if orientation else 0.0
+    # --- stance no-slip (eq 36) and swing rows (eq 28)
+    for k in range(n_p):
+        for a in range(3):
+            row = r_st + 3 * k + a
+            for c in range(nv):
+                At[row, c] = Jc[k, a, c]
+            bt[row] = -dc[k, a]
+    for foot in range(2):
+        for j in range(n_sw):
+            idx = sw_index[foot, j]
+            row = r_sw + foot * n_sw + j
+            for c in range(nv):
+                At[row, c] = Jc[idx // 3, idx % 3, c]
+            bt[row] = 0.0
+    for j in range(2 * n_sw):
+        swing_acc[j] = 0.0
+    flags = 0
+    swinging0 = False
+    swinging1 = False
+    if have_swing_ref:
+        n_st = 0
+        for k in range(n_p):
+            if stance[k]:
+                n_st += 1
+        for foot in range(2):
+            foot_in_stance = False
+            for k in range(n_p):
+                if foot_mask[foot, k] and stance[k]:
+                    foot_in_stance = True
+            if foot_in_stance:
+                continue
+            if foot == 0:
+                swinging0 = True
+            else:
+                swinging1 = True
+            flags += 1 << foot
+            seg0 = r_sw + foot * n_sw
+            J_rows = At[seg0 : seg0 + n_sw, :nv]
+            cmd = np.empty(n_sw)
+            for j in range(n_sw):
+                idx = sw_index[foot, j]
+                xd = 0.0
+                for c in range(nv):
+                    xd += J_rows[j, c] * nu[c]
+                cmd[j] = (
+                    acc_ref[idx]
+                    + prm[P_KP_SWING] * (pos_ref[idx] - ppos[idx // 3, idx % 3])
+                    + (prm[P_KD_SWING] * (vel_ref[idx] - xd))
+                )
+            if compensate:
+                J_st = np.empty((3 * n_st, nv))
+                i = 0
+                for k in range(n_p):
+                    if stance[k]:
+                        for a in range(3):
+                            for c in range(nv):
+                                J_st[i, c] = Jc[k, a, c]
+                            i += 1
+                if not swing_compensation(J_st, J_rows, M_c, t_sw, comp):
+                    return -1
+                flags |= 4
+                for j in range(n_sw):
+                    cmd[j] -= comp[j]
+            for j in range(n_sw):
+                idx = sw_index[foot, j]
+                bt[seg0 + j] = cmd[j] - dc[idx // 3, idx % 3]
+                swing_acc[j] = cmd[j]
+    # --- square-root row weights (eqs 27, 34, 36)
+    m = bt.shape[0]
+    for r in range(m):
+        sqrt_w[r] = 0.0
+    for r in range(6):
+        sqrt_w[r] = np.sqrt(w_com[r])
+    if orientation:
+        for a in range(3):
+            sqrt_w[6 + a] = np.sqrt(prm[P_W_ORI])
+    for k in range(n_p):
+        if stance[k]:
+            for a in range(3):
+                sqrt_w[r_st + 3 * k + a] = np.sqrt(prm[P_W_STANCE])
+    for foot in range(2):
+        if (foot == 0 and swinging0) or (foot == 1 and swinging1):
+            for j in range(n_sw):
+                sqrt_w[r_sw + foot * n_sw + j] = np.sqrt(prm[P_W_SWING])
+    # --- P = R + A^T W A (block diagonal: accelerations | forces), g = -A^T W b
+    for i in range(n):
+        g[i] = 0.0
+        for j in range(n):
+            P[i, j] = 0.0
+    for r in range(m):
+        wr = sqrt_w[r]
+        if wr == 0.0:
+            continue
+        w2 = wr * wr
+        wb = w2 * bt[r]
+        c0, c1 = (i_f, n) if r < 6 else (0, nv)
+        for i in range(c0, c1):
+            ai = At[r, i]
+            if ai == 0.0:
+                continue
+            g[i] -= ai * wb
+            wai = w2 * ai
+            for j in range(i, c1):
+                P[i, j] += wai * At[r, j]
+    for i in range(n):
+        P[i, i] += reg[i]
+        for j in range(i + 1, n):
+            P[j, i] = P[i, j]
+    # --- dynamics, CoM rows (eq 37): M_c[:6] nu_dot - J_com^T f = -h_c[:6] + tau_ext[:6]
+    for r in range(6):
+        for c in range(nv):
+            A[r, c] = M_c[r, c]
+        if decoupled:
+            for c in range(6, nv):
+                A[r, c] = 0.0
+        for c in range(i_f, n):
+            A[r, c] = -At[r, c]
+        b[r] = t_ext[r] - h_c[r]
+    # --- bounds (eq 38): stance fz in [fz_min, fz_max], swing forces zero
+    for c in range(nv):
+        lb[c] = -np.inf
+        ub[c] = np.inf
+    for k in range(n_p):
+        c = i_f + 3 * k
+        if stance[k]:
+            lb[c] = -np.inf
+            ub[c] = np.inf
+            lb[c + 1] = -np.inf
+            ub[c + 1] = np.inf
+            lb[c + 2] = prm[P_FZ_MIN]
+            ub[c + 2] = prm[P_FZ_MAX]
+        else:
+            for a in range(3):
+                lb[c + a] = 0.0
+                ub[c + a] = 0.0
+    return flags
+
+
+@njit
+def feedforward_torque(M_c, h_c, Jc, nu_dot, forces, tau_ext, damping, v, decoupled, out):  # pragma: no cover
+    """Eq 40 into ``out``: ``M_q nu_dot + h_q - J_j^T f - tau_ext_j + D qdot``; mirrors the NumPy method."""
+    nv = M_c.shape[0]
+    n_p = Jc.shape[0]
+    c0 = 6 if decoupled else 0
+    for j in range(nv - 6):
+        s = 0.0
+        for c in range(c0, nv):
+            s += M_c[6 + j, c] * nu_dot[c]
+        f = 0.0
+        for k in range(n_p):
+            for a in range(3):
+                f += Jc[k, a, 6 + j] * forces[k, a]
+        out[j] = s + h_c[6 + j] - f - tau_ext[6 + j] + damping[j] * v[6 + j]

@@ -1,0 +1,61 @@
+"""QPSolver's compiled finiteness and feasibility checks against its NumPy methods."""
+
+import math
+
+import numpy as np
+import pytest
+
+from momentum_wbc._jit import jit_available
+from momentum_wbc.qp import QPSolver
+
+pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed or MOMENTUM_WBC_JIT=0")
+
+
+def _pair(n=6, n_eq=2, n_in=3, bounds=True):
+    return QPSolver(n, n_eq, n_in, bounds, jit=True), QPSolver(n, n_eq, n_in, bounds, jit=False)
+
+
+def _fill(qps, rng, special=None):
+    n = qps[0].n
+    data = {
+        "P": np.eye(n) + 0.1 * rng.standard_normal((n, n)),
+        "q": rng.standard_normal(n),
+        "G": rng.standard_normal(qps[0].G.shape),
+        "h": rng.standard_normal(qps[0].h.shape),
+        "A": rng.standard_normal(qps[0].A.shape),
+        "b": rng.standard_normal(qps[0].b.shape),
+        "lb": -np.abs(rng.standard_normal(n)),
+        "ub": np.abs(rng.standard_normal(n)),
+    }
+    if special is not None:
+        name, idx, val = special
+        data[name].flat[idx] = val
+    for qp in qps:
+        for k, v in data.items():
+            if getattr(qp, k).size:
+                getattr(qp, k)[...] = v
+
+
+@pytest.mark.parametrize("bounds", [True, False])
+def test_compiled_checks_equal_numpy(bounds):
+    rng = np.random.default_rng(0)
+    fast, ref = _pair(bounds=bounds)
+    assert fast._jit and not ref._jit
+    specials = [None, ("h", 1, np.inf), ("lb", 0, -np.inf), ("ub", 2, np.inf), ("h", 0, np.nan),
+                ("q", 1, np.nan), ("P", 5, np.inf), ("b", 0, np.inf), ("G", 3, -np.inf)]  # fmt: skip
+    for special in specials:
+        if special is not None and special[0] in ("lb", "ub") and not bounds:
+            continue
+        _fill((fast, ref), rng, special)
+        assert fast._data_finite() == ref._data_finite(), special
+        for x in (rng.standard_normal(6), np.zeros(6), np.array([np.nan, 0, 0, 0, 0, 0]),
+                  np.array([np.inf, 0, 0, 0, 0, 0]), 1e3 * rng.standard_normal(6)):  # fmt: skip
+            a, b = fast.max_violation(x), ref.max_violation(x)
+            assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-12, abs=1e-12), (special, x)
+
+
+def test_compiled_checks_catch_a_violated_solution():
+    fast, _ = _pair()
+    _fill((fast,), np.random.default_rng(1))
+    fast.ub[:] = 0.5
+    assert fast.max_violation(np.full(6, 2.0)) >= 1.5

@@ -1,0 +1,123 @@
+"""The WBC's compiled QP build (wbc/_kernels.py) against its NumPy reference path, on the same inputs."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import momentum_wbc
+from momentum_wbc._jit import jit_available
+from momentum_wbc.controller import BipedController
+from momentum_wbc.wbc import WBCConfig, WeightedWBC
+
+pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed or MOMENTUM_WBC_JIT=0")
+
+
+def _qp_arrays(wbc):
+    qp = wbc.qp
+    return {"P": qp.P, "q": qp.q, "A": qp.A, "b": qp.b, "lb": qp.lb, "ub": qp.ub}
+
+
+def _close(a, b, name, rtol=1e-11):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape, name
+    fin = np.isfinite(b)
+    assert np.array_equal(np.isfinite(a), fin), name
+    scale = max(1.0, float(np.abs(b[fin]).max(initial=0.0)))
+    err = float(np.abs(a[fin] - b[fin]).max(initial=0.0))
+    assert err <= rtol * scale, f"{name}: {err:.3g} (scale {scale:.3g})"
+    assert np.array_equal(a[~fin], b[~fin]), name
+    return err / scale
+
+
+def _mirror(ctl, ref, push=None):
+    """Replace ctl.wbc.solve by one that also solves the reference WBC and compares everything."""
+    fast = ctl.wbc
+    assert fast._jit is True and ref._jit is False
+    orig = fast.solve
+    worst = {"qp": 0.0, "tau": 0.0, "n": 0, "swing": 0, "comp": 0}
+
+    def solve(*args, **kwargs):
+        a = orig(*args, **kwargs)
+        arrays_a = {k: v.copy() for k, v in _qp_arrays(fast).items()}
+        b = ref.solve(*args, **kwargs)
+        for k, v in _qp_arrays(ref).items():
+            worst["qp"] = max(worst["qp"], _close(arrays_a[k], v, k))
+        worst["tau"] = max(worst["tau"], _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-8))
+        _close(a.w_des, b.w_des, "w_des")
+        _close(a.swing_acc_des, b.swing_acc_des, "swing_acc_des")
+        assert a.swing_compensation.shape == b.swing_compensation.shape
+        if b.swing_compensation.size:
+            worst["comp"] += 1
+            _close(a.swing_compensation, b.swing_compensation, "swing_compensation")
+        worst["n"] += 1
+        worst["swing"] += int(np.abs(b.swing_acc_des).max() > 0)
+        return a
+
+    fast.solve = solve
+    return worst
+
+
+@pytest.mark.parametrize("mode", ["proposed", "com", "standard"])
+def test_compiled_build_equals_numpy_in_closed_loop(mode):
+    from momentum_wbc.sim.plant import MujocoPlant
+
+    robot = momentum_wbc.load_robot("bruce")
+    ctl = BipedController(robot, mode=mode)
+    ref = WeightedWBC(robot, ctl.config.wbc, jit=False)
+    worst = _mirror(ctl, ref)
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    for _ in range(1400):
+        t = plant.time
+        q, v = plant.state()
+        if t >= 0.3 and not ctl.gait.walking:
+            ctl.start_walking(t)
+        if ctl.gait.walking and ctl.gait.stance_side == "left" and t < 2.0:
+            plant.set_push(plant.foot_body_ids[0], np.array([3.0, 1.0, 0.0]))  # on the right (swing) foot
+        else:
+            plant.clear_push()
+        cmd = (0.2 * min(1.0, max(0.0, t - 0.3)), 0.0, 0.0)
+        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
+        plant.step(tau, 2)
+    assert worst["n"] == 1400
+    assert worst["swing"] > 200, worst  # swing phases were exercised
+    if mode == "proposed":
+        assert worst["comp"] > 200, worst  # and the swing compensation of eq 33
+    assert worst["qp"] < 1e-11
+
+
+@pytest.mark.parametrize("robot_name", ["talos", "g1"])
+def test_compiled_build_equals_numpy_on_random_states(robot_name):
+    robot = momentum_wbc.load_robot(robot_name)
+    rng = np.random.default_rng(3)
+    cfgs = [WBCConfig(), dataclasses.replace(WBCConfig(), angular_task="paper", decoupled_dynamics=True),
+            dataclasses.replace(WBCConfig(), kp_com=300.0, w_orientation=0.0, stance_estimate_in_dynamics=True,
+                                swing_compensation="both")]  # fmt: skip
+    q0 = robot.stand_configuration()
+    for cfg in cfgs:
+        fast, ref = WeightedWBC(robot, cfg, jit=True), WeightedWBC(robot, cfg, jit=False)
+        for _ in range(10):
+            q = q0.copy()
+            q[7:] += rng.normal(0, 0.05, robot.nj)
+            v = rng.normal(0, 0.3, robot.nv)
+            robot.update(q, v)
+            stance = rng.random(robot.n_points) < 0.5
+            stance[robot.foot_point_index[0]] = True  # right foot down, left in the air or partly down
+            com_ref = momentum_wbc.wbc.CoMReference(pos=robot.com + rng.normal(0, 0.01, 3),
+                                                    vel=rng.normal(0, 0.1, 3), acc=rng.normal(0, 0.5, 3))  # fmt: skip
+            swing_ref = tuple(robot.point_pos + rng.normal(0, 0.02, (robot.n_points, 3)) for _ in range(3))
+            t_st, t_sw = rng.normal(0, 2, robot.nv), rng.normal(0, 2, robot.nv)
+            a = fast.solve(stance, com_ref, swing_ref, t_st, t_sw)
+            pa = {k: v.copy() for k, v in _qp_arrays(fast).items()}
+            b = ref.solve(stance, com_ref, swing_ref, t_st, t_sw)
+            for k, v in _qp_arrays(ref).items():
+                _close(pa[k], v, k)
+            _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-8)
+            _close(a.swing_compensation, b.swing_compensation, "compensation")
+
+
+def test_jit_false_keeps_the_numpy_path():
+    robot = momentum_wbc.load_robot("bruce")
+    assert WeightedWBC(robot, jit=False)._jit is False
+    assert WeightedWBC(robot)._jit is True
