@@ -50,7 +50,8 @@ def test_compiled_checks_equal_numpy(bounds):
         assert fast._data_finite() == ref._data_finite(), special
         for x in (rng.standard_normal(6), np.zeros(6), np.array([np.nan, 0, 0, 0, 0, 0]),
                   np.array([np.inf, 0, 0, 0, 0, 0]), 1e3 * rng.standard_normal(6)):  # fmt: skip
-            a, b = fast.max_violation(x), ref.max_violation(x)
+            with np.errstate(invalid="ignore"):
+                a, b = fast.max_violation(x), ref.max_violation(x)
             assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-12, abs=1e-12), (special, x)
 
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._jit import use_jit
 from ._validation import as_vector
 from .exceptions import InputError
 from .model.base import FEET
@@ -31,6 +32,7 @@ from .observer import CoMWrenchObserver, LegMomentumObserver, LegObserverConfig,
 from .planner import DCMStepPlanner, PlannerConfig
 from .planner.swing import SwingConfig, SwingTrajectory
 from .wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
+from .wbc import _kernels as _wk
 
 LOGGER = logging.getLogger(__name__)
 
@@ -119,19 +121,23 @@ class BipedController:
         robot: a :class:`~momentum_wbc.model.PinocchioRobot` (updated in place every tick).
         mode: ``"standard"``, ``"com"`` or ``"proposed"``.
         config: :class:`ControllerConfig`.
+        jit: compiled kernels in the tick (None: when Numba is available, see :mod:`momentum_wbc._jit`);
+            passed on to the WBC; False keeps every stage the controller builds on the NumPy path.
     """
 
-    def __init__(self, robot, mode: str = "proposed", config: ControllerConfig | None = None):
+    def __init__(self, robot, mode: str = "proposed", config: ControllerConfig | None = None, *,
+                 jit: bool | None = None):  # fmt: skip
         if mode not in MODES:
             raise InputError(f"mode={mode!r} but must be one of {MODES}")
         self.robot = robot
         self.mode = mode
         self.config = config or ControllerConfig()
         cfg = self.config
-        self.wbc = WeightedWBC(robot, cfg.wbc)
+        self._jit = use_jit(jit)
+        self.wbc = WeightedWBC(robot, cfg.wbc, jit=jit)
         self.planner = DCMStepPlanner(cfg.planner)
         self.omega = cfg.planner.omega
-        self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits)
+        self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits, jit=jit)
         self.swing = SwingTrajectory(cfg.swing)
         self.gait = GaitState(T=cfg.planner.step_duration)
         self.leg_observer = None
@@ -156,6 +162,11 @@ class BipedController:
         idx0 = robot.foot_point_index[0]
         self._foot_center_offset = np.mean([robot.config.contact_points[k].offset for k in idx0], axis=0)
         self._stance_masks = [robot.point_foot == foot for foot in range(len(FEET))]
+        self._foot_points = [tuple(int(i) for i in idx) for idx in robot.foot_point_index]
+        self._foot_offset_tuples = [tuple(tuple(float(x) for x in o) for o in offs) for offs in self._foot_offsets]
+        self._foot_center_tuple = tuple(float(x) for x in self._foot_center_offset)
+        self._zero3 = np.zeros(3)
+        self._zero3.setflags(write=False)  # shared by the CoM references: the WBC only reads them
         self.ticks = 0
         self.qp_failures = 0
         self.last_plan = None
@@ -198,15 +209,18 @@ class BipedController:
         g.target = self._foot_center(sw)[:2].copy()
         g.target_yaw = self._foot_yaw(sw)
         p = robot.foot_pos[sw]
-        self.swing.start(t, p, self._foot_target(), t + g.T)
+        self.swing.start(t, p, np.array(self._foot_target()), t + g.T)
 
-    def _foot_target(self) -> np.ndarray:
+    def _foot_target(self) -> tuple[float, float, float]:
         """Foot-frame target such that the foot's contact-point centre lands on the planned foothold."""
         g = self.gait
-        center = self._foot_center_offset
-        target = np.array([g.target[0], g.target[1], g.stance_anchor[2] - center[2]])
-        target[:2] -= (_rotz(g.target_yaw) @ center)[:2]
-        return target
+        cx, cy, cz = self._foot_center_tuple
+        c, s = math.cos(g.target_yaw), math.sin(g.target_yaw)
+        return (
+            float(g.target[0]) - (c * cx - s * cy),
+            float(g.target[1]) - (s * cx + c * cy),
+            float(g.stance_anchor[2]) - cz,
+        )
 
     def _update_velocity_correction(self, t: float, cmd) -> None:
         """Per-step integral of (commanded - measured mean step velocity), heading frame."""
@@ -223,6 +237,24 @@ class BipedController:
             self._velocity_integral = self.velocity_correction / cfg.velocity_integral_gain
         self._td_com = robot.com[:2].copy()
         self._td_time = t
+
+    def _joint_command(self, sol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eq 41 before the limits.
+
+        ``qd_des = qd + qdd dt``, ``q_des = q + qd_des dt`` and ``tau_ff + Kp (q_des - q) + Kd (qd_des - qd)``.
+        """
+        robot, cfg = self.robot, self.config
+        wcfg = cfg.wbc
+        if self._jit:
+            nj = robot.nj
+            qd_des, q_des, tau = np.empty(nj), np.empty(nj), np.empty(nj)
+            _wk.joint_pd(robot.q, robot.v, sol.nu_dot, sol.tau_ff, cfg.dt, wcfg.kp_joint, wcfg.kd_joint,
+                         q_des, qd_des, tau)  # fmt: skip
+            return qd_des, q_des, tau
+        qd_des = robot.v[6:] + sol.nu_dot[6:] * cfg.dt
+        q_des = robot.q[7:] + qd_des * cfg.dt
+        tau = sol.tau_ff + wcfg.kp_joint * (q_des - robot.q[7:]) + wcfg.kd_joint * (qd_des - robot.v[6:])
+        return qd_des, q_des, tau
 
     # ------------------------------------------------------------------ the tick
     def step(self, t: float, q, v, contacts, command=(0.0, 0.0, 0.0)):
@@ -246,14 +278,8 @@ class BipedController:
         contacts = np.asarray(contacts, dtype=bool)
         if contacts.shape != (robot.n_points,):
             raise InputError(f"contacts has shape {contacts.shape} but the robot has {robot.n_points} points")
-        if (
-            type(command) is tuple
-            and len(command) == 3
-            and all(type(c) is float or type(c) is int for c in command)
-            and all(math.isfinite(c) for c in command)
-        ):
-            cmd = tuple(float(c) for c in command)  # the common case, same values as the checked path
-        else:
+        cmd = _fast_command(command)  # the common case (a tuple of 3 finite floats or ints), same values
+        if cmd is None:
             cmd = tuple(float(c) for c in as_vector(command, "command", 3))
         if not self._initialized:
             self._initialized = True
@@ -269,7 +295,7 @@ class BipedController:
             st = FEET.index(g.stance_side)
             sw = 1 - st
             t_in = t - g.step_start
-            touched = bool(contacts[robot.foot_point_index[sw]].any())
+            touched = any(contacts[i] for i in self._foot_points[sw])
             if (touched and t_in >= cfg.touchdown_min_fraction * g.T) or t_in >= g.T + cfg.touchdown_timeout:
                 g.stance_side = FEET[sw]
                 g.heading = g.target_yaw
@@ -277,7 +303,9 @@ class BipedController:
                 self._begin_step(t, touched)
                 st, sw = sw, st
                 t_in = 0.0
-            xi = robot.com[:2] + robot.vcom[:2] / self.omega
+            com, vcom = robot.com, robot.vcom
+            cx, cy = float(com[0]), float(com[1])
+            xi = (cx + float(vcom[0]) / self.omega, cy + float(vcom[1]) / self.omega)
             tp = time.perf_counter()
             if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
                 # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
@@ -293,35 +321,34 @@ class BipedController:
                 g.target = plan.footholds[0].copy()
                 g.target_yaw = float(plan.yaws[0])
             plan_time = time.perf_counter() - tp
-            Rz = _rotz(g.target_yaw)
             # The internal, unchecked re-plan: the target is built here from finite planner output (checked
             # below, as the public replan() would), the times are floats.
             foot_target = self._foot_target()
-            if not np.isfinite(foot_target).all():
+            if not (math.isfinite(foot_target[0]) and math.isfinite(foot_target[1]) and math.isfinite(foot_target[2])):
                 raise InputError(f"target contains NaN or inf: {foot_target}")
             swing = self.swing
             t = float(t)
-            swing._replan(t, foot_target, float(g.step_start + g.T))
+            swing._replan(t, np.array(foot_target), float(g.step_start + g.T))
             pos, vel, acc = swing._eval(t)
-            pos = np.array(pos)
+            # Every point of the swing foot: the foot-frame trajectory plus its offset turned by the target yaw.
             n_p = robot.n_points
             pr, vr, ar = np.zeros((n_p, 3)), np.zeros((n_p, 3)), np.zeros((n_p, 3))
-            idx = robot.foot_point_index[sw]
-            for row, off in zip(idx.tolist(), self._foot_offsets[sw], strict=True):
-                pr[row] = pos + Rz @ off
-            vr[idx] = vel
-            ar[idx] = acc
+            c_y, s_y = math.cos(g.target_yaw), math.sin(g.target_yaw)
+            for row, (ox, oy, oz) in zip(self._foot_points[sw], self._foot_offset_tuples[sw], strict=True):
+                pr[row] = (pos[0] + (c_y * ox - s_y * oy), pos[1] + (s_y * ox + c_y * oy), pos[2] + oz)
+                vr[row] = vel
+                ar[row] = acc
             swing_ref = (pr, vr, ar)
             stance_mask = self._stance_masks[st].copy()
             cop = g.stance_anchor
-            com, vcom = robot.com, robot.vcom
-            cx, cy = float(com[0]), float(com[1])
             w2 = self.omega**2
             com_ref = CoMReference(
-                pos=np.array([cx, cy, cop[2] + cfg.com_height]),
-                vel=np.array([vcom[0], vcom[1], 0.0]),
-                acc=np.array([w2 * (cx - cop[0]), w2 * (cy - cop[1]), 0.0]),
-                rot=_rotz(g.heading),
+                np.array((cx, cy, float(cop[2]) + cfg.com_height)),
+                np.array((float(vcom[0]), float(vcom[1]), 0.0)),
+                np.array((w2 * (cx - float(cop[0])), w2 * (cy - float(cop[1])), 0.0)),
+                _rotz(g.heading),
+                self._zero3,
+                self._zero3,
             )
             info_phase = 1 if g.stance_side == "right" else 2
         else:
@@ -365,11 +392,7 @@ class BipedController:
         if not sol.found:
             self.qp_failures += 1
         t_wbc = time.perf_counter()
-        qdd = sol.nu_dot[6:]
-        qd_des = robot.v[6:] + qdd * cfg.dt
-        q_des = robot.q[7:] + qd_des * cfg.dt
-        wcfg = cfg.wbc
-        tau = sol.tau_ff + wcfg.kp_joint * (q_des - robot.q[7:]) + wcfg.kd_joint * (qd_des - robot.v[6:])
+        qd_des, q_des, tau = self._joint_command(sol)
         tau = self.limiter(tau)
         self._tau_prev = tau.copy()
         self._forces_prev = sol.forces.copy()
@@ -398,3 +421,17 @@ class BipedController:
 def _rotz(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _fast_command(command) -> tuple[float, float, float] | None:
+    """``command`` as three floats if it is a tuple of three finite floats or ints, else None (checked path)."""
+    if type(command) is not tuple or len(command) != 3:
+        return None
+    a, b, c = command
+    for x in command:
+        if type(x) is not float and type(x) is not int:
+            return None
+    a, b, c = float(a), float(b), float(c)
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return None
+    return (a, b, c)

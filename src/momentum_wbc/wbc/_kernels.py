@@ -391,3 +391,42 @@ def feedforward_torque(M_c, h_c, Jc, nu_dot, forces, tau_ext, damping, v, decoup
             for a in range(3):
                 f += Jc[k, a, 6 + j] * forces[k, a]
         out[j] = s + h_c[6 + j] - f - tau_ext[6 + j] + damping[j] * v[6 + j]
+
+
+@njit
+def joint_pd(q, v, nu_dot, tau_ff, dt, kp, kd, q_des, qd_des, tau):  # pragma: no cover - compiled
+    """Eq 41 before the limits (``BipedController._joint_command``).
+
+    The QP's joint acceleration integrated once into ``qd_des`` and twice into ``q_des``, and
+    ``tau = tau_ff + kp (q_des - q) + kd (qd_des - qd)``.
+    """
+    nj = tau.shape[0]
+    for j in range(nj):
+        qd = v[6 + j] + nu_dot[6 + j] * dt
+        qp = q[7 + j] + qd * dt
+        qd_des[j] = qd
+        q_des[j] = qp
+        tau[j] = tau_ff[j] + kp * (qp - q[7 + j]) + kd * (qd - v[6 + j])
+
+
+@njit
+def clip_in_polytope(tau, tau_max, G, h_tol, out):  # pragma: no cover - compiled
+    """``TorqueLimiter``'s fast path: ``out = clip(tau, -tau_max, tau_max)``; True if ``G out <= h_tol``.
+
+    ``G`` with zero rows means no coupled limits (always True).
+    """
+    n = tau.shape[0]
+    for j in range(n):
+        x = tau[j]
+        if x < -tau_max[j]:
+            x = -tau_max[j]
+        if x > tau_max[j]:
+            x = tau_max[j]
+        out[j] = x
+    for r in range(G.shape[0]):
+        s = 0.0
+        for j in range(n):
+            s += G[r, j] * out[j]
+        if not s <= h_tol[r]:
+            return False
+    return True

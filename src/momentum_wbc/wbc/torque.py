@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 
+from .._jit import use_jit
 from ..qp import QPSolver
+from . import _kernels as _k
 
 
 class TorqueLimiter:
@@ -20,9 +22,13 @@ class TorqueLimiter:
     Args:
         tau_max: symmetric box limit per joint [N m].
         coupled: ``(G, h)`` extra rows, or None.
+        jit: clip and check with the compiled kernel (None: when Numba is available).
     """
 
-    def __init__(self, tau_max: np.ndarray, coupled: tuple[np.ndarray, np.ndarray] | None = None):
+    def __init__(
+        self, tau_max: np.ndarray, coupled: tuple[np.ndarray, np.ndarray] | None = None, *, jit: bool | None = None
+    ):
+        self._jit = use_jit(jit)
         self.tau_max = np.asarray(tau_max, dtype=float)
         self.G = None if coupled is None else np.asarray(coupled[0], dtype=float)
         self.h = None if coupled is None else np.asarray(coupled[1], dtype=float)
@@ -30,6 +36,9 @@ class TorqueLimiter:
         self._neg_tau_max = -self.tau_max
         self._h_tol = None if self.h is None else self.h + 1e-9
         self._qp = None
+        n = self.tau_max.size
+        self._G_k = np.zeros((0, n)) if self.G is None else np.ascontiguousarray(self.G)
+        self._h_k = np.zeros(0) if self.G is None else np.ascontiguousarray(self._h_tol)
         if self.G is not None:
             n = self.tau_max.size
             self._qp = QPSolver(n, n_in=self.G.shape[0], bounds=True, solver="daqp", warm_start=False)
@@ -46,10 +55,15 @@ class TorqueLimiter:
         # element-wise guard below gives the same result as always.
         if not (tau.ndim == 1 and math.isfinite(tau @ tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)
-        # np.clip(tau, -tau_max, tau_max) for finite tau, without its overhead.
-        out = np.minimum(np.maximum(tau, self._neg_tau_max), self.tau_max)
-        if self.G is None or (self.G @ out <= self._h_tol).all():
-            return out
+        if self._jit and tau.shape == self.tau_max.shape:
+            out = np.empty_like(tau)
+            if _k.clip_in_polytope(tau, self.tau_max, self._G_k, self._h_k, out):
+                return out
+        else:
+            # np.clip(tau, -tau_max, tau_max) for finite tau, without its overhead.
+            out = np.minimum(np.maximum(tau, self._neg_tau_max), self.tau_max)
+            if self.G is None or (self.G @ out <= self._h_tol).all():
+                return out
         self._qp.q[:] = -tau
         res = self._qp.solve()
         self.n_projections += 1
