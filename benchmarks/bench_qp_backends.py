@@ -42,10 +42,10 @@ from pathlib import Path
 import numpy as np
 import qpsolvers
 from scipy import sparse
-from scipy.linalg import lapack
 
 from momentum_wbc.bench import machine_info
 from momentum_wbc.qp import DEFAULT_SOLVER_OPTIONS, QPSolver
+from momentum_wbc.wbc import _kernels as _wk
 
 FIELDS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
 #: Tolerances for the interior-point backends, as tight as the front's for OSQP and ProxQP
@@ -100,6 +100,7 @@ def record(duration: float, path: Path) -> None:
     class RecordingController(BipedController):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
+            self.wbc.config.qp_form = "full"  # record eq 39 as written (the condensed form is replayed from it)
             recorder.attach(self.wbc.qp, "wbc")
             recorder.attach(self.planner.qp, "planner")
             recorder.meta["wbc"]["nv"] = self.wbc.nv
@@ -130,6 +131,7 @@ def record_synthetic(robot_name: str, ticks: int, path: Path) -> None:
 
     robot = load_robot(robot_name)
     ctl = BipedController(robot)
+    ctl.wbc.config.qp_form = "full"  # record eq 39 as written (the condensed form is replayed from it)
     recorder = QPRecorder()
     recorder.attach(ctl.wbc.qp, "wbc")
     recorder.attach(ctl.planner.qp, "planner")
@@ -228,49 +230,28 @@ def replay_format(rec, idx, solver: str, fmt: str):
 
 # ----------------------------------------------------------------------------------------------- condensing
 class Condenser:
-    """The WBC QP with ``nu_dot`` eliminated: a QP in the forces only (same solution, smaller backend problem).
+    """The WBC QP with ``nu_dot`` eliminated, through the library's own kernels (``WBCConfig.qp_form="condensed"``).
 
-    The full QP (eq 39) has a block-diagonal cost ``diag(H_a, H_f)``, the equality ``M6 a - J_f f = b6`` (the
-    CoM rows of the dynamics, eq 37) and constraints on the forces only. For fixed ``f`` the best ``a`` is
-    ``H_a^-1 (M6^T lambda - g_a)`` with ``S lambda = b6 + J_f f + M6 H_a^-1 g_a``, ``S = M6 H_a^-1 M6^T``, so the
-    forces solve ``min 1/2 f^T (H_f + J_f^T S^-1 J_f) f + (g_f + J_f^T S^-1 (b6 + M6 H_a^-1 g_a))^T f`` under
-    the friction pyramids and bounds (an exact elimination).
+    :func:`momentum_wbc.wbc._kernels.condense` turns eq 39 into a QP in the forces alone (an exact elimination:
+    the cost is block diagonal and the accelerations appear only in the six dynamics rows); the backend solves
+    that, :func:`~momentum_wbc.wbc._kernels.expand` recovers ``[nu_dot, f]``.
     """
 
     def __init__(self, meta: dict, solver: str, warm: bool = True):
-        self.nv = meta["nv"]
-        self.nf = meta["n"] - self.nv
+        self.nv = nv = meta["nv"]
+        self.nf = nf = meta["n"] - self.nv
         opts = BENCH_OPTIONS.get(solver)
         self.qp = QPSolver(self.nf, 0, meta["n_in"], bounds=True, solver=solver, warm_start=warm, solver_options=opts)
-        self.rhs = np.zeros((self.nv, 7))
-        self.rhs2 = np.zeros((6, self.nf + 1))
+        self.work = (np.zeros((nv, nv)), np.zeros((nv, 6)), np.zeros(nv), np.zeros((6, 6)), np.zeros(6),
+                     np.zeros((6, nf)))  # fmt: skip
 
     def solve(self, rec, i) -> tuple[np.ndarray | None, float]:
         """Condense problem ``i``, solve it, recover ``[a, f]``; returns ``(x, backend time)``."""
         nv = self.nv
-        P, g, A, b = rec["P"][i], rec["q"][i], rec["A"][i], rec["b"][i]
-        Ha, Hf, ga, gf = P[:nv, :nv], P[nv:, nv:], g[:nv], g[nv:]
-        M6, Jf = A[:, :nv], -A[:, nv:]
-        c, info = lapack.dpotrf(Ha, lower=False)
-        if info != 0:
-            return None, 0.0
-        rhs = self.rhs
-        rhs[:, :6] = M6.T
-        rhs[:, 6] = ga
-        X, _ = lapack.dpotrs(c, rhs, lower=False)
-        SU = M6 @ X  # [S | u]
-        rhs2 = self.rhs2
-        rhs2[:, :-1] = Jf
-        rhs2[:, -1] = b + SU[:, 6]
-        _, YZ, info = lapack.dposv(SU[:, :6], rhs2)
-        if info != 0:
-            return None, 0.0
         qp = self.qp
-        Pc, qc = qp.P, qp.q
-        np.matmul(Jf.T, YZ[:, :-1], out=Pc)
-        Pc += Hf
-        np.matmul(Jf.T, YZ[:, -1], out=qc)
-        qc += gf
+        Lx, Y, x0, Ls, z, Z = self.work
+        if not _wk.condense(rec["P"][i], rec["q"][i], rec["A"][i], rec["b"][i], nv, qp.P, qp.q, Lx, Y, x0, Ls, z, Z):
+            return None, 0.0
         qp.G[...] = rec["G"][i][:, nv:]
         qp.h[...] = rec["h"][i]
         qp.lb[...] = rec["lb"][i][nv:]
@@ -278,10 +259,9 @@ class Condenser:
         res = qp.solve()
         if not res.found:
             return None, res.solve_time_s
-        f = res.x
-        lam = YZ[:, :-1] @ f + YZ[:, -1]
-        a = X[:, :6] @ lam - X[:, 6]
-        return np.concatenate([a, f]), res.solve_time_s
+        x = np.empty(nv + self.nf)
+        _wk.expand(res.x, Y, x0, z, Z, x)
+        return x, res.solve_time_s
 
 
 def replay_condensed(rec, meta, idx, solver: str, warm: bool):

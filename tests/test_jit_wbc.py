@@ -121,3 +121,43 @@ def test_jit_false_keeps_the_numpy_path():
     robot = momentum_wbc.load_robot("bruce")
     assert WeightedWBC(robot, jit=False)._jit is False
     assert WeightedWBC(robot)._jit is True
+
+
+@pytest.mark.parametrize("robot_name", ["bruce", "talos"])
+def test_condensed_qp_has_the_full_qps_optimum(robot_name):
+    """The condensed QP (forces only) and eq 39 as written give the same solution, on both code paths."""
+    robot = momentum_wbc.load_robot(robot_name)
+    rng = np.random.default_rng(7)
+    full_cfg = dataclasses.replace(WBCConfig(), qp_form="full")
+    wbcs = {
+        "full": WeightedWBC(robot, full_cfg, jit=False),
+        "cond_jit": WeightedWBC(robot, WBCConfig(), jit=True),
+        "cond_np": WeightedWBC(robot, WBCConfig(), jit=False),
+    }
+    q0 = robot.stand_configuration()
+    n_active = 0
+    for trial in range(30):
+        q = q0.copy()
+        q[7:] += rng.normal(0, 0.05, robot.nj)
+        v = rng.normal(0, 0.3, robot.nv)
+        robot.update(q, v)
+        stance = np.ones(robot.n_points, bool)
+        if trial % 3:
+            stance[robot.foot_point_index[trial % 2]] = False
+        com_ref = momentum_wbc.wbc.CoMReference(pos=robot.com + rng.normal(0, 0.03, 3), vel=rng.normal(0, 0.3, 3))
+        swing_ref = tuple(robot.point_pos + rng.normal(0, 0.02, (robot.n_points, 3)) for _ in range(3))
+        t_sw = rng.normal(0, 3, robot.nv)
+        sols = {k: w.solve(stance, com_ref, swing_ref, None, t_sw) for k, w in wbcs.items()}
+        assert all(s.found for s in sols.values())
+        ref = sols["full"]
+        for k in ("cond_jit", "cond_np"):
+            _close(sols[k].forces, ref.forces, f"{k} forces", 1e-6)
+            _close(sols[k].nu_dot, ref.nu_dot, f"{k} nu_dot", 1e-6)
+            _close(sols[k].tau_ff, ref.tau_ff, f"{k} tau_ff", 1e-6)
+        _close(sols["cond_jit"].forces, sols["cond_np"].forces, "jit vs numpy", 1e-9)
+        # The recovered accelerations satisfy the dynamics rows of the full problem (eq 37).
+        zeta = np.concatenate([sols["cond_jit"].nu_dot, sols["cond_jit"].forces.ravel()])
+        full = wbcs["full"].qp
+        assert full.max_violation(zeta) < 1e-7
+        n_active += int((np.abs(full.G @ zeta - full.h) < 1e-9).any())
+    assert n_active > 0  # some friction-pyramid rows were active: the inequalities were exercised

@@ -430,3 +430,134 @@ def clip_in_polytope(tau, tau_max, G, h_tol, out):  # pragma: no cover - compile
         if not s <= h_tol[r]:
             return False
     return True
+
+
+@njit
+def _cholesky(a, L):  # pragma: no cover - compiled
+    """Lower Cholesky factor of the leading ``L.shape[0]`` block of ``a`` into ``L``; False if not positive."""
+    n = L.shape[0]
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = np.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = a[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit
+def _cho_solve(L, x):  # pragma: no cover - compiled
+    """Solve ``L L^T y = x`` in place."""
+    n = L.shape[0]
+    for i in range(n):
+        s = x[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+@njit
+def condense(P, g, A, b, nv, Hr, gr, Lx, Y, x0, Ls, z, Z):  # pragma: no cover - compiled
+    r"""Eliminate the accelerations from the QP of eq 39: a QP in the contact forces alone.
+
+    The cost is block diagonal (``P = diag(H_x, H_f)``, see :func:`build_qp`) and the accelerations appear in one
+    constraint, the CoM rows of the dynamics ``M_6 x = b + B f`` (eq 37, ``B = -A[:, nv:]``). For fixed ``f``
+    the optimal ``x`` is ``x = x_0 + Y \lambda`` with ``x_0 = -H_x^{-1} g_x``, ``Y = H_x^{-1} M_6^T``,
+    ``\lambda = S^{-1}(b - M_6 x_0 + B f) = z + Z f`` and ``S = M_6 Y``, and the cost left is
+    ``1/2 (e + B f)^T S^{-1} (e + B f)``, ``e = b - M_6 x_0``. The reduced QP is therefore
+    ``H_r = H_f + B^T S^{-1} B``, ``g_r = g_f + B^T S^{-1} e`` with the friction pyramids and bounds of eq 38
+    unchanged: the same optimum as the full QP, 12 variables instead of 28 for BRUCE.
+
+    Writes ``Hr, gr`` and the recovery data ``Y, x0, z, Z`` (for :func:`expand`); ``Lx, Ls`` are scratch.
+    Returns False if ``H_x`` or ``S`` is not positive definite.
+    """
+    n = P.shape[0]
+    nf = n - nv
+    m = A.shape[0]
+    if not _cholesky(P, Lx):
+        return False
+    for i in range(nv):
+        x0[i] = -g[i]
+    _cho_solve(Lx, x0)
+    col = np.empty(nv)
+    for r in range(m):
+        for i in range(nv):
+            col[i] = A[r, i]
+        _cho_solve(Lx, col)
+        for i in range(nv):
+            Y[i, r] = col[i]
+    S = np.empty((m, m))
+    for r in range(m):
+        for c in range(m):
+            s = 0.0
+            for i in range(nv):
+                s += A[r, i] * Y[i, c]
+            S[r, c] = s
+    for r in range(m):  # symmetric to the last bit
+        for c in range(r + 1, m):
+            v = 0.5 * (S[r, c] + S[c, r])
+            S[r, c] = v
+            S[c, r] = v
+    if not _cholesky(S, Ls):
+        return False
+    for r in range(m):
+        s = b[r]
+        for i in range(nv):
+            s -= A[r, i] * x0[i]
+        z[r] = s
+    _cho_solve(Ls, z)
+    colm = np.empty(m)
+    for c in range(nf):
+        for r in range(m):
+            colm[r] = -A[r, nv + c]
+        _cho_solve(Ls, colm)
+        for r in range(m):
+            Z[r, c] = colm[r]
+    for i in range(nf):
+        s = g[nv + i]
+        for r in range(m):
+            s += -A[r, nv + i] * z[r]
+        gr[i] = s
+        for j in range(i, nf):
+            t = P[nv + i, nv + j]
+            for r in range(m):
+                t += -A[r, nv + i] * Z[r, j]
+            Hr[i, j] = t
+    for i in range(nf):
+        for j in range(i + 1, nf):
+            Hr[j, i] = Hr[i, j]
+    return True
+
+
+@njit
+def expand(f, Y, x0, z, Z, zeta):  # pragma: no cover - compiled
+    """The full solution ``zeta = [x_0 + Y (z + Z f), f]`` of :func:`condense`'s reduced QP."""
+    nv = x0.shape[0]
+    m = z.shape[0]
+    lam = np.empty(m)
+    for r in range(m):
+        s = z[r]
+        for c in range(f.shape[0]):
+            s += Z[r, c] * f[c]
+        lam[r] = s
+    for i in range(nv):
+        s = x0[i]
+        for r in range(m):
+            s += Y[i, r] * lam[r]
+        zeta[i] = s
+    for c in range(f.shape[0]):
+        zeta[nv + c] = f[c]

@@ -61,6 +61,11 @@ class WBCConfig:
             the equations as printed, which counts the disturbance twice (the swing foot is pushed against
             the estimated force by as much as the force pushes it; measured in docs/wbc.md).
         solver: qpsolvers backend of the QP.
+        qp_form: ``"full"``: eq 39 as written, accelerations and forces (28 variables for BRUCE) with the six
+            dynamics rows as equalities; ``"condensed"`` (default, measured faster: docs/benchmarks.md): the
+            accelerations eliminated in closed form (the cost is block diagonal and they appear only in the
+            dynamics rows), a QP in the forces alone (12 variables, friction pyramids and bounds), the same
+            optimum; the full problem's arrays are still filled for inspection and recording.
     """
 
     kp_com: np.ndarray = _arr(100, 100, 900, 250, 250, 100)
@@ -87,3 +92,4 @@ class WBCConfig:
     stance_estimate_in_dynamics: bool = False
     swing_compensation: str = "projected"
     solver: str = "daqp"
+    qp_form: str = "condensed"

@@ -27,12 +27,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
+from scipy.linalg import cho_factor, cho_solve, lapack
 
 from .._jit import use_jit
 from .._validation import as_vector
 from ..exceptions import InputError
-from ..qp import QPSolver
+from ..qp import QPResult, QPSolver
 from . import _kernels as _k
 from .config import WBCConfig
 
@@ -164,6 +164,17 @@ class WeightedWBC:
         self._sqrt_w = np.zeros(m)
         self._prm = np.zeros(_k.N_PRM)
         self._no_ref = np.zeros(3 * self.n_p)
+        # Condensed form (config.qp_form): the QP in the forces alone, same pyramids, and the recovery data.
+        nf = 3 * self.n_p
+        self.reduced_qp = QPSolver(nf, n_in=n_in, bounds=True, solver=cfg.solver)
+        self.reduced_qp.G[:] = G[:, self.i_f :]
+        self.reduced_qp.h[:] = 0.0
+        self._Lx = np.zeros((self.nv, self.nv))
+        self._Ls = np.zeros((6, 6))
+        self._Y = np.zeros((self.nv, 6))
+        self._x0 = np.zeros(self.nv)
+        self._z = np.zeros(6)
+        self._Z = np.zeros((6, nf))
 
     def __setstate__(self, state: dict) -> None:
         """Restore a pickled or deep-copied WBC: the CoM block is a view of the task matrix."""
@@ -323,7 +334,12 @@ class WeightedWBC:
         w_des, swing_acc_des, compensation = build(
             stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing and tau_ext_swing is not None
         )
-        result = qp.solve()
+        if cfg.qp_form == "condensed":
+            result = self._solve_condensed()
+        elif cfg.qp_form == "full":
+            result = qp.solve()
+        else:
+            raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
         used_fallback = False
         if result.found and result.x is not None:
             zeta = result.x
@@ -475,6 +491,52 @@ class WeightedWBC:
         if flags < 0:  # singular eq-33 systems: the reference path (LAPACK) decides what happens
             return self._build_numpy(stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing)
         return w_des, swing_acc_des, (comp if flags & 4 else np.zeros(0))
+
+    def _solve_condensed(self) -> QPResult:
+        """Solve the filled QP in its condensed form (``config.qp_form``, :func:`~momentum_wbc.wbc._kernels.condense`).
+
+        Returns a :class:`~momentum_wbc.qp.QPResult` of the full problem: ``x = [nu_dot, f]`` when found.
+        """
+        qp, rq, nv = self.qp, self.reduced_qp, self.nv
+        if self._jit:
+            ok = _k.condense(qp.P, qp.q, qp.A, qp.b, nv, rq.P, rq.q, self._Lx, self._Y, self._x0, self._Ls, self._z,
+                             self._Z)  # fmt: skip
+        else:
+            ok = self._condense_numpy()
+        if not ok:
+            return QPResult(None, False, "condense_failed", rq.solver, 0.0, None, True)
+        np.copyto(rq.lb, qp.lb[nv:])
+        np.copyto(rq.ub, qp.ub[nv:])
+        res = rq.solve()
+        if not res.found or res.x is None:
+            return res
+        zeta = np.empty(self.n)
+        if self._jit:
+            _k.expand(res.x, self._Y, self._x0, self._z, self._Z, zeta)
+        else:
+            zeta[:nv] = self._x0 + self._Y @ (self._z + self._Z @ res.x)
+            zeta[nv:] = res.x
+        return QPResult(zeta, True, res.status, res.solver, res.solve_time_s, res.iterations, False, res.max_violation)
+
+    def _condense_numpy(self) -> bool:
+        """NumPy/SciPy reference of :func:`~momentum_wbc.wbc._kernels.condense` (same outputs)."""
+        qp, rq, nv = self.qp, self.reduced_qp, self.nv
+        P, g, M6, b = qp.P, qp.q, qp.A[:, :nv], qp.b
+        B = -qp.A[:, nv:]
+        try:
+            cx = cho_factor(P[:nv, :nv], lower=True)
+            self._x0[:] = -cho_solve(cx, g[:nv])
+            self._Y[:] = cho_solve(cx, M6.T)
+            S = M6 @ self._Y
+            cs = cho_factor(0.5 * (S + S.T), lower=True)
+        except np.linalg.LinAlgError:
+            return False
+        self._z[:] = cho_solve(cs, b - M6 @ self._x0)
+        self._Z[:] = cho_solve(cs, B)
+        H = P[nv:, nv:] + B.T @ self._Z
+        rq.P[:] = np.triu(H) + np.triu(H, 1).T
+        rq.q[:] = g[nv:] + B.T @ self._z
+        return True
 
     def feedforward_torque(self, nu_dot: np.ndarray, forces: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
         """Eq 40: ``tau_ff = M_q qdd + (C nu)_q - J_st,j^T f - J_ext,j^T f_ext`` (joint rows).
