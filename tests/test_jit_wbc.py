@@ -43,7 +43,9 @@ def _mirror(ctl, ref, push=None):
         b = ref.solve(*args, **kwargs)
         for k, v in _qp_arrays(ref).items():
             worst["qp"] = max(worst["qp"], _close(arrays_a[k], v, k))
-        worst["tau"] = max(worst["tau"], _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-8))
+        # The QP data agree to rounding; the solutions to rounding times the conditioning of the acceleration
+        # block eliminated by the condensed form (up to about 1e8): 1e-6 relative.
+        worst["tau"] = max(worst["tau"], _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-6))
         _close(a.w_des, b.w_des, "w_des")
         _close(a.swing_acc_des, b.swing_acc_des, "swing_acc_des")
         assert a.swing_compensation.shape == b.swing_compensation.shape
@@ -113,7 +115,7 @@ def test_compiled_build_equals_numpy_on_random_states(robot_name):
             b = ref.solve(stance, com_ref, swing_ref, t_st, t_sw)
             for k, v in _qp_arrays(ref).items():
                 _close(pa[k], v, k)
-            _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-8)
+            _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-6)
             _close(a.swing_compensation, b.swing_compensation, "compensation")
 
 
