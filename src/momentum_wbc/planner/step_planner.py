@@ -32,6 +32,11 @@ when those change. :math:`R_k` is the yaw rotation of the foot of step :math:`k`
 \Delta\psi` with :math:`\Delta\psi` the commanded yaw rate times :math:`T_{nom}` (with no yaw command every
 :math:`R_k = R` as in the paper). The weights :math:`W_b, W_l` are applied in the heading frame of their step
 (:math:`R W R^T` in the world frame), which is the paper's weighting for the isotropic default weights.
+
+Two implementations of the per-tick glue (the QP solve itself goes through :class:`~momentum_wbc.qp.QPSolver`
+in both): the NumPy / Python-float reference (``_build``, ``_plan_checked``, ``_output``) and, when Numba is
+available, compiled kernels (``_kernels.build_qp``, ``plan_inputs``, ``plan_output``) chosen at construction
+(``jit=None`` follows :func:`momentum_wbc._jit.use_jit`). ``tests/test_jit_planner.py`` checks that they agree.
 """
 
 from __future__ import annotations
@@ -41,9 +46,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import use_jit
 from .._validation import as_scalar
 from ..exceptions import InputError
 from ..qp import QPSolver
+from . import _kernels
 from .config import PlannerConfig
 from .lipm import NominalStep, nominal_step, other_side
 
@@ -121,6 +128,8 @@ class DCMStepPlanner:
 
     Args:
         config: planner parameters; defaults are the paper's section 4.1 values and BRUCE's geometry.
+        jit: use the compiled kernels (None: when Numba is available, see :mod:`momentum_wbc._jit`); False
+            keeps the NumPy path, the reference the kernels are tested against.
 
     Example:
         >>> planner = DCMStepPlanner(PlannerConfig())
@@ -130,7 +139,7 @@ class DCMStepPlanner:
         (3, 2)
     """
 
-    def __init__(self, config: PlannerConfig | None = None):
+    def __init__(self, config: PlannerConfig | None = None, *, jit: bool | None = None):
         self.config = config if config is not None else PlannerConfig()
         if not isinstance(self.config, PlannerConfig):
             raise InputError(f"config must be a PlannerConfig, got {type(self.config).__name__}")
@@ -160,6 +169,16 @@ class DCMStepPlanner:
         self._h_eta = self.qp.h[-2:]
         self._t_min = float(cfg.t_min)
         self._t_max = float(cfg.t_max)
+        self._jit = use_jit(jit)
+        if self._jit:
+            self._consts = _kernels.planner_constants(cfg)
+            self._nom = np.zeros(7)
+            qp = self.qp
+            self._qp_data = (qp.P, qp.q, qp.A, qp.b, qp.G, qp.h)
+            self._A, self._h = qp.A, qp.h
+            self._side_tuples = {}
+            for side in ("right", "left"):
+                self._side_tuples[side] = tuple(other_side(side) if k % 2 == 1 else side for k in range(1, n_s + 1))
 
     #: Number of (stance side, command) problem structures kept, so that alternating feet at a constant
     #: command costs a few array copies instead of a rebuild at every touchdown.
@@ -171,6 +190,9 @@ class DCMStepPlanner:
     # --- problem construction (only when the stance side or the command changes) ----------------------
     def _load(self, stance_side: str, command: tuple[float, float, float]) -> None:
         """Install the QP data of (side, command), from the cache or by :meth:`_build`."""
+        if self._jit:
+            self._load_compiled(stance_side, command)
+            return
         key = (stance_side, command)
         qp = self.qp
         cached = self._cache.get(key)
@@ -201,6 +223,26 @@ class DCMStepPlanner:
         self._key = key
         self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
         qp.reset()
+
+    def _load_compiled(self, stance_side: str, command: tuple[float, float, float]) -> None:
+        """:meth:`_load` through the kernel ``build_qp`` (a rebuild costs less than the cache's copies)."""
+        vx, vy, yaw_rate = command
+        if not (_isfinite(vx) and _isfinite(vy) and _isfinite(yaw_rate)):
+            nominal_step(self.config, command)  # raises the InputError of the NumPy path
+        P, q, A, b, G, h = self._qp_data
+        rel_yaws = np.empty(self.horizon)
+        x_nom = np.empty(self.n_var)
+        nom = self._nom
+        _kernels.build_qp(
+            self._consts, vx, vy, yaw_rate, stance_side == "right", P, q, A, b, G, h, x_nom, rel_yaws, nom
+        )
+        self._nominal = NominalStep(*nom.tolist())
+        self._sides = self._side_tuples[stance_side]
+        self._rel_yaws = rel_yaws
+        self._nominal_x = x_nom
+        self._key = (stance_side, command)
+        self._last_frame = None  # as in _load
+        self.qp.reset()
 
     def _build(self, stance_side: str, command: tuple[float, float, float]) -> None:
         cfg = self.config
@@ -307,7 +349,15 @@ class DCMStepPlanner:
         else:
             c0, c1, c2 = cmd
             if type(c0) is not float or type(c1) is not float or type(c2) is not float:
-                cmd = _command(command)
+                if isinstance(c0, float) and isinstance(c1, float) and isinstance(c2, float):
+                    # e.g. np.float64 entries: the tuple _command would return, without its generators
+                    cmd = (float(c0), float(c1), float(c2))
+                    if not (_isfinite(cmd[0]) and _isfinite(cmd[1]) and _isfinite(cmd[2])):
+                        raise InputError(f"command={command!r} contains NaN or inf")
+                else:
+                    cmd = _command(command)
+        if self._jit:
+            return self._plan_compiled(xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd)
         return self._plan_checked(xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd)
 
     def _plan_checked(
@@ -326,6 +376,8 @@ class DCMStepPlanner:
         Every argument must already be a finite Python float, ``t0 >= 0``, ``stance_side`` in
         ``("right", "left")`` and ``cmd`` a tuple of three finite floats (what :meth:`plan` passes).
         """
+        if self._jit:
+            return self._plan_compiled(xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd)
         key = self._key
         if key is None or key[0] != stance_side or key[1] != cmd:
             self._load(stance_side, cmd)
@@ -358,6 +410,44 @@ class DCMStepPlanner:
             i_eta = self._i_eta
             x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
         return self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
+
+    def _plan_compiled(self, xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd) -> StepPlan:
+        """:meth:`_plan_checked` with the kernels ``plan_inputs`` and ``plan_output`` (same contract)."""
+        key = self._key
+        if key is None or key[0] != stance_side or key[1] != cmd:
+            self._load_compiled(stance_side, cmd)
+        c, s, b0x, b0y, eta_lo, eta_hi = _kernels.plan_inputs(
+            self._A, self._h, self._i_eta, xi_x, xi_y, p0x, p0y, yaw, t0, self._consts
+        )
+        res = self.qp.solve()
+        frame = (p0x, p0y, yaw, stance_side, cmd)
+        if res.found:
+            x = res.x
+            self._last_frame = frame
+        elif res.x is not None and self._last_frame == frame:
+            x = res.x
+        else:
+            x = self._nominal_x.copy()
+            i_eta = self._i_eta
+            x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
+        arr, eta, T = _kernels.plan_output(x, b0x, b0y, p0x, p0y, c, s, yaw, self._rel_yaws, self.omega)
+        n_s = self.horizon
+        n2 = 2 * n_s
+        return StepPlan(
+            arr[:n2].reshape(n_s, 2),
+            arr[n2 : 2 * n2].reshape(n_s, 2),
+            arr[2 * n2 : 2 * n2 + n_s],
+            self._sides,
+            T,
+            eta,
+            T - t0,
+            arr[2 * n2 + n_s :],
+            res.found,
+            res.status,
+            res.solve_time_s,
+            res.iterations,
+            self._nominal,
+        )
 
     def _output(self, x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res) -> StepPlan:
         n_s = self.horizon

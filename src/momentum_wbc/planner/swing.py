@@ -25,6 +25,11 @@ Re-planning stops ``replan_cutoff`` before touchdown (a late target change would
 the last polynomial is kept. After :math:`T^*` the reference keeps moving at the touchdown velocity (so a late
 contact is still searched for) with zero acceleration, which is C2 at :math:`T^*` since the end acceleration
 is zero.
+
+The per-tick re-plan and evaluation have two implementations: Python floats (``_Seg``, the reference) and,
+when Numba is available, compiled kernels on one array of polynomial coefficients (``_kernels.swing_replan``,
+``swing_eval``, ``swing_plan``), chosen at construction (``jit=None`` follows
+:func:`momentum_wbc._jit.use_jit`). ``tests/test_jit_planner.py`` checks that they agree.
 """
 
 from __future__ import annotations
@@ -34,8 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import use_jit
 from .._validation import as_scalar, as_vector
 from ..exceptions import InputError
+from . import _kernels
 
 __all__ = ["Quintic", "SwingConfig", "SwingTrajectory", "quintic_coefficients"]
 
@@ -152,17 +159,27 @@ class SwingTrajectory:
 
     Args:
         config: swing parameters.
+        jit: use the compiled kernels (None: when Numba is available, see :mod:`momentum_wbc._jit`); False
+            keeps the Python-float path, the reference the kernels are tested against.
     """
 
-    def __init__(self, config: SwingConfig | None = None):
+    def __init__(self, config: SwingConfig | None = None, *, jit: bool | None = None):
         self.config = config if config is not None else SwingConfig()
-        self._xy: Quintic | None = None
-        self._z_up: Quintic | None = None
-        self._z_down: Quintic | None = None
+        self._xy: _Seg | None = None
+        self._z_up: _Seg | None = None
+        self._z_down: _Seg | None = None
+        self._started = False
         self.t_liftoff = 0.0
         self.t_touchdown = 0.0
         self.z_liftoff = 0.0
         self.target = np.zeros(3)
+        self._jit = use_jit(jit)
+        if self._jit:
+            # Compiled path: the segments live in one array (rows x, y, z_up, z_down; see _kernels).
+            self._seg = np.zeros((4, _kernels.SEG_COLS))
+            self._flags = np.zeros(1, dtype=np.int64)
+            self._spar_config: SwingConfig | None = None
+            self._spar = np.zeros(_kernels.N_SPAR)
 
     def __repr__(self) -> str:
         return (
@@ -173,7 +190,7 @@ class SwingTrajectory:
     @property
     def started(self) -> bool:
         """True once :meth:`start` has been called."""
-        return self._xy is not None
+        return self._started
 
     @property
     def t_apex(self) -> float:
@@ -222,7 +239,7 @@ class SwingTrajectory:
         Raises:
             InputError: :meth:`start` not called, or non-finite / wrong-shape input.
         """
-        if not self.started:
+        if not self._started:
             raise InputError("replan() called before start(): no swing trajectory to re-plan")
         t = _time(t, "t")
         tgt = as_vector(target, "target", 3)
@@ -244,6 +261,16 @@ class SwingTrajectory:
 
         ``t`` and ``t_td`` are floats, ``target`` a finite float array of shape (3,) (the caller's duty).
         """
+        if self._jit:
+            if self._spar_config is not self.config:
+                self._load_config()
+            if _kernels.swing_replan(
+                self._seg, self._flags, self._spar, t, target, t_td, self.t_touchdown, self.t_liftoff, self.z_liftoff
+            ):
+                self.t_touchdown = t_td
+                self.target = target.copy()
+                return True
+            return False
         cutoff = self.config.replan_cutoff
         if t >= self.t_touchdown - cutoff or t >= t_td - cutoff or t_td <= t:
             return False
@@ -252,6 +279,18 @@ class SwingTrajectory:
 
     def _plan(self, t: float, start, target: np.ndarray, t_td: float) -> None:
         """Plan from ``start = (pos, vel, acc)``, each a sequence of 3 floats, to ``target`` at ``t_td``."""
+        self._started = True
+        if self._jit:
+            if self._spar_config is not self.config:
+                self._load_config()
+            (px, py, pz), (vx, vy, vz), (ax, ay, az) = start
+            _kernels.swing_plan(
+                self._seg, self._flags, self._spar, t, px, py, pz, vx, vy, vz, ax, ay, az,
+                np.ascontiguousarray(target, dtype=float), t_td, self.t_liftoff, self.z_liftoff,
+            )  # fmt: skip
+            self.t_touchdown = t_td
+            self.target = target.copy()
+            return
         cfg = self.config
         (px, py, pz), (vx, vy, vz), (ax, ay, az) = start
         vtx, vty, vtz = (float(v) for v in cfg.touchdown_velocity)
@@ -273,8 +312,15 @@ class SwingTrajectory:
             self._z_up = None
             self._z_down = _Seg(t, dur, ((pz, vz, az, tz, vtz, 0.0),))
 
+    def _load_config(self) -> None:
+        """Copy the (frozen) configuration into the kernels' parameter vector (again if it is replaced)."""
+        self._spar[:] = _kernels.swing_parameters(self.config)
+        self._spar_config = self.config
+
     def _eval(self, t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
         """:meth:`evaluate` as tuples of floats (``t`` a float, :meth:`start` called)."""
+        if self._jit:
+            return _kernels.swing_eval(self._seg, self._flags, t)
         (px, py), (vx, vy), (ax, ay) = self._xy.evaluate(t)
         up = self._z_up
         seg = up if up is not None and t < up.t_end else self._z_down
@@ -287,7 +333,7 @@ class SwingTrajectory:
         Raises:
             InputError: :meth:`start` not called.
         """
-        if self._xy is None or self._z_down is None:
+        if not self._started:
             raise InputError("evaluate() called before start(): no swing trajectory")
         pos, vel, acc = self._eval(float(t))
         return np.array(pos), np.array(vel), np.array(acc)
