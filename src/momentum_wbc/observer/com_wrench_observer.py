@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import use_jit
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
+from . import _kernels as _k
 from .momentum_observer import MomentumObserver, ObserverConfig
 
 #: Standard gravity as a world-frame vector [m/s^2] (z up).
@@ -35,23 +37,32 @@ class CoMWrenchObserver:
         dt: observer period [s].
         config: gains (default :class:`ObserverConfig`).
         gravity: gravity vector in the world [m/s^2].
+        jit: compiled :meth:`update` (:func:`momentum_wbc.observer._kernels.com_wrench_tick`) if True, the
+            NumPy reference if False; None follows :func:`momentum_wbc._jit.jit_available`.
 
     Raises:
         InputError: non-positive mass or dt, bad gains or gravity.
     """
 
-    def __init__(self, mass: float, dt: float, config: ObserverConfig | None = None, gravity=GRAVITY):
+    def __init__(
+        self, mass: float, dt: float, config: ObserverConfig | None = None, gravity=GRAVITY, *, jit: bool | None = None
+    ):
         self.mass = check_positive(mass, "mass")
         self.dt = check_positive(dt, "dt")
         self.gravity = as_vector(gravity, "gravity", 3)
         self.config = config or ObserverConfig()
-        self.observer = MomentumObserver.from_config(self.config, self.dt, 6)
+        self._jit = use_jit(jit)
+        self.observer = MomentumObserver.from_config(self.config, self.dt, 6, jit=self._jit)
+        # compiled path: [mass, gravity (3), known-wrench scratch (6)]
+        self._prm = np.concatenate([[self.mass], self.gravity, np.zeros(6)])
 
     @classmethod
-    def for_robot(cls, robot, dt: float, config: ObserverConfig | None = None) -> CoMWrenchObserver:
+    def for_robot(
+        cls, robot, dt: float, config: ObserverConfig | None = None, *, jit: bool | None = None
+    ) -> CoMWrenchObserver:
         """Observer for a :class:`~momentum_wbc.model.base.RobotModel` (its mass and gravity)."""
         gravity = getattr(robot, "gravity_vector", GRAVITY)
-        return cls(robot.mass, dt, config, gravity)
+        return cls(robot.mass, dt, config, gravity, jit=jit)
 
     def reset(self, hg=None) -> None:
         """Restart; with ``hg`` the next update integrates from it (else from the next update's momentum)."""
@@ -83,6 +94,30 @@ class CoMWrenchObserver:
             contact_pos: contact point positions (n x 3) [m].
             contact_forces: the WBC's forces at those points (n x 3) [N], world frame.
         """
+        if self._jit:
+            p, f = contact_pos, contact_forces
+            if (
+                type(hg) is np.ndarray
+                and type(com) is np.ndarray
+                and type(p) is np.ndarray
+                and type(f) is np.ndarray
+                and hg.dtype == np.float64
+                and com.dtype == np.float64
+                and p.dtype == np.float64
+                and f.dtype == np.float64
+                and hg.shape == (6,)
+                and com.shape == (3,)
+                and p.ndim == 2
+                and p.shape[1] == 3
+                and (f.shape == p.shape or f.shape == (3 * p.shape[0],))
+            ):
+                if f.ndim == 1:
+                    f = f.reshape(p.shape)
+                obs = self.observer
+                est = np.empty(6)
+                if _k.com_wrench_tick(hg, com, p, f, self._prm, obs._buf, obs._ib, est) == _k.ST_OK:
+                    return est
+            # other input types, or not finite: the NumPy checks convert or raise
         known = self.known_wrench(com, contact_pos, contact_forces)
         return self.observer.update(as_vector(hg, "hg", 6), known)
 

@@ -20,6 +20,10 @@ are assumed to act (eq 17) with a damped pseudo-inverse,
     \hat f = (J_{ext,j} J_{ext,j}^T + \lambda^2 I)^{-1} J_{ext,j} \hat F,
 
 and split into stance and swing parts by the feet's contact state.
+
+With Numba, :meth:`LegMomentumObserver.update` runs all of this (observer step included) in one compiled kernel,
+:func:`~momentum_wbc.observer._kernels.leg_observer_tick`; the NumPy code here is the reference path
+(``jit=False`` or ``MOMENTUM_WBC_JIT=0``), which ``tests/test_jit_observer.py`` compares it with.
 """
 
 from __future__ import annotations
@@ -32,9 +36,11 @@ from typing import Literal
 import numpy as np
 from scipy.linalg import lapack
 
+from .._jit import use_jit
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
 from ..model.base import FEET
+from . import _kernels as _k
 from .momentum_observer import MomentumObserver, ObserverConfig
 
 LOGGER = logging.getLogger(__name__)
@@ -123,12 +129,14 @@ class LegMomentumObserver:
         robot: a :class:`~momentum_wbc.model.base.RobotModel` (e.g. ``momentum_wbc.load_robot("bruce")``).
         dt: observer period [s].
         config: :class:`LegObserverConfig` (default: order 3, 50 rad/s Butterworth, one point per foot).
+        jit: compiled :meth:`update` (:func:`momentum_wbc.observer._kernels.leg_observer_tick`) if True, the
+            NumPy reference if False; None follows :func:`momentum_wbc._jit.jit_available`.
 
     Raises:
         InputError: bad dt, gains, formulation, point feet or offsets.
     """
 
-    def __init__(self, robot, dt: float, config: LegObserverConfig | None = None):
+    def __init__(self, robot, dt: float, config: LegObserverConfig | None = None, *, jit: bool | None = None):
         self.config = config or LegObserverConfig()
         cfg = self.config
         if cfg.formulation not in ("paper", "exact"):
@@ -141,7 +149,8 @@ class LegMomentumObserver:
         if not np.isfinite(lambda2) or cfg.pinv_damping < 0:
             raise InputError(f"config.pinv_damping={cfg.pinv_damping} but must be finite and >= 0")
         self._lambda2_eye = lambda2 * np.eye(3 * len(cfg.points))
-        self.observer = MomentumObserver.from_config(cfg.observer, self.dt, self.nj)
+        self._jit = use_jit(jit)
+        self.observer = MomentumObserver.from_config(cfg.observer, self.dt, self.nj, jit=self._jit)
         if not cfg.points:
             raise InputError("config.points is empty: give at least one ExternalPoint")
         contact_points = list(robot.config.contact_points)
@@ -206,7 +215,36 @@ class LegMomentumObserver:
                     d = np.zeros(self.nj)
                     LOGGER.warning("per-joint config.damping ignored: the model gives no joint order for it")
             self._damping_vec[:] = np.broadcast_to(np.asarray(d, dtype=float), (self.nj,))
+        if self._jit:
+            self._init_jit(lambda2)
         LOGGER.debug("LegMomentumObserver: %s formulation, points %s", cfg.formulation, self.point_names)
+
+    def _init_jit(self, lambda2: float) -> None:
+        """Constants and scratch of :func:`~momentum_wbc.observer._kernels.leg_observer_tick`."""
+        nj, nv, n_p, n_ext = self.nj, self.nv, self._point_foot.shape[0], self.n_ext
+        if self._exact_fast:
+            form = _k.FORM_EXACT_FAST
+        else:
+            form = _k.FORM_PAPER if self.config.formulation == "paper" else _k.FORM_EXACT
+        od, ow, op, *_, end = _k.leg_offsets(nj, nv, n_p, n_ext)
+        lbuf = np.zeros(end)
+        lbuf[0] = lambda2
+        lbuf[od:ow] = self._damping_vec
+        lbuf[ow:op] = self._weights.reshape(-1)
+        self._lbuf = lbuf
+        self._lib = np.concatenate(
+            [[nj, nv, n_p, n_ext, form, int(self._centroids_only)], self._ext_foot, self._point_foot]
+        ).astype(np.int64)
+        oj, oa = _k.leg_offsets(nj, nv, n_p, n_ext)[5:7]
+        self._jac_slice = slice(oj, oa)
+        o_res, o_f, o_fst, o_fsw, o_pos, o_tst, o_tsw, o_end = _k.leg_out_offsets(nj, nv, n_ext)
+        self._out_size = o_end
+        bounds = (0, o_res, o_f, o_fst, o_fsw, o_pos, o_tst, o_tsw, o_end)
+        # F_hat, residual, f_hat, f_hat_st, f_hat_sw, points, tau_ext_stance, tau_ext_swing
+        self._out_slices = tuple(slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True))
+        self._ext_shape = (n_ext, 3)
+        self._tau_shape = (nj,)
+        self._f_shapes = ((n_p, 3), (3 * n_p,))
 
     @property
     def n_ext(self) -> int:
@@ -326,6 +364,8 @@ class LegMomentumObserver:
         Raises:
             InputError: wrongly shaped or non-finite inputs.
         """
+        if self._jit:
+            return self._update_jit(tau, f_gr, contact)
         feet = self._feet_in_contact(contact)
         if self._exact_fast:
             tau, f = self._checked_inputs(tau, f_gr)
@@ -344,6 +384,13 @@ class LegMomentumObserver:
         else:
             jac, pos = self.external_jacobian()
             jac_flat = jac.reshape(-1, self.nv)
+        feet3 = self._feet3
+        feet3[:2] = feet
+        in_contact = feet3[self._ext_foot]
+        return self._map_to_points(F_hat, jac_flat, pos, in_contact)
+
+    def _map_to_points(self, F_hat, jac_flat, pos, in_contact) -> LegEstimate:
+        """Eq 17 and the stance/swing split of :meth:`update` (NumPy), from ``F_hat`` and ``J_ext`` (3 n_ext x nv)."""
         jj = jac_flat[:, 6:]  # J_ext,j (3 n_ext x nj)
         a = jj @ jj.T
         a += self._lambda2_eye
@@ -352,15 +399,76 @@ class LegMomentumObserver:
         if info != 0:
             f_vec = np.linalg.lstsq(a, jf, rcond=None)[0]
         f_hat = f_vec.reshape(-1, 3)
-        feet3 = self._feet3
-        feet3[:2] = feet
-        in_contact = feet3[self._ext_foot]
         f_st = f_hat * in_contact[:, None]
         f_sw = f_hat - f_st
         tau_st = f_st.reshape(-1) @ jac_flat
         tau_sw = f_sw.reshape(-1) @ jac_flat
         residual = F_hat - f_vec @ jj
         return LegEstimate(F_hat, f_hat, in_contact, f_st, f_sw, tau_st, tau_sw, pos, residual)
+
+    def _update_jit(self, tau, f_gr, contact) -> LegEstimate:
+        """:meth:`update` by :func:`~momentum_wbc.observer._kernels.leg_observer_tick` (same checks and errors)."""
+        c = contact
+        if not (type(c) is np.ndarray and c.dtype == np.bool_ and c.ndim == 1):
+            c = np.asarray(contact, dtype=bool).reshape(-1)
+        n_c = c.shape[0]
+        if n_c != 2 and n_c != self._point_foot.shape[0]:
+            self._feet_in_contact(c)  # raises with the message
+        if not (
+            type(tau) is np.ndarray
+            and tau.dtype == np.float64
+            and tau.shape == self._tau_shape
+            and type(f_gr) is np.ndarray
+            and f_gr.dtype == np.float64
+            and f_gr.shape in self._f_shapes
+        ):
+            tau, f_gr = self._checked_inputs(tau, f_gr)  # converts, or raises with the message
+        f = f_gr.reshape(-1) if f_gr.ndim == 2 else f_gr
+        robot = self.robot
+        if self._exact_fast:
+            v, C, Tdot, T_inv = robot.v, robot.C, robot.Tdot, robot.T_inv
+        else:
+            v = robot.nu
+            C = Tdot = T_inv = robot.C_c
+        out = np.empty(self._out_size)
+        in_contact = np.empty(self._ext_shape[0], dtype=np.bool_)
+        sl = self._out_slices
+        if not self._centroids_only:
+            jac, pos = self.external_jacobian()
+            self._lbuf[self._jac_slice] = jac.reshape(-1)
+            out[sl[5]] = pos.reshape(-1)
+        obs = self.observer
+        status = _k.leg_observer_tick(
+            robot.M_c, robot.nu, v, C, Tdot, T_inv, robot.point_jac_c, robot.point_pos, tau, f, c,
+            obs._buf, obs._ib, self._lbuf, self._lib, out, in_contact,
+        )  # fmt: skip
+        shape = self._ext_shape
+        if status != _k.ST_OK:
+            if status != _k.ST_NOT_PD:
+                self._raise_input_error(tau, f_gr)
+            jac_flat = self._lbuf[self._jac_slice].reshape(-1, self.nv).copy()
+            return self._map_to_points(out[sl[0]], jac_flat, out[sl[5]].reshape(shape), in_contact)
+        return LegEstimate(
+            out[sl[0]],
+            out[sl[2]].reshape(shape),
+            in_contact,
+            out[sl[3]].reshape(shape),
+            out[sl[4]].reshape(shape),
+            out[sl[6]],
+            out[sl[7]],
+            out[sl[5]].reshape(shape),
+            out[sl[1]],
+        )
+
+    def _raise_input_error(self, tau, f_gr) -> None:
+        """The NumPy path's checks of the inputs the kernel found not finite: they raise :class:`InputError`."""
+        tau, f = self._checked_inputs(tau, f_gr)
+        if self._exact_fast:
+            k, known = self._exact_inputs(tau, f)
+        else:
+            k, known = self.momentum_and_known_force(tau, f)
+        self.observer.update(k, known)
+        raise InputError("momentum or known force of the observer is not finite")  # pragma: no cover
 
     def __repr__(self) -> str:
         """Constructor-like representation."""

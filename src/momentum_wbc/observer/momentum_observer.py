@@ -46,8 +46,10 @@ from typing import Literal
 import numpy as np
 from scipy.linalg import expm
 
+from .._jit import use_jit
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
+from . import _kernels as _k
 from .transfer import as_gains, gains_from_bandwidth, is_hurwitz, poles
 
 LOGGER = logging.getLogger(__name__)
@@ -162,6 +164,8 @@ class MomentumObserver:
         size: number of coordinates (the momentum's length).
         quadrature: integral of the known force over an interval, see :class:`ObserverConfig`.
         check_stability: raise if the gains are not Hurwitz (set False only to study unstable gains).
+        jit: compiled update (:mod:`momentum_wbc.observer._kernels`) if True, the NumPy reference if False;
+            None follows :func:`momentum_wbc._jit.jit_available`.
 
     Raises:
         InputError: malformed gains, non-positive ``dt`` or ``size``, unknown quadrature, or (with
@@ -174,7 +178,14 @@ class MomentumObserver:
     """
 
     def __init__(
-        self, gains, dt: float, size: int, *, quadrature: Quadrature = "trapezoidal", check_stability: bool = True
+        self,
+        gains,
+        dt: float,
+        size: int,
+        *,
+        quadrature: Quadrature = "trapezoidal",
+        check_stability: bool = True,
+        jit: bool | None = None,
     ):
         if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
             raise InputError(f"size={size!r} but must be an integer >= 1")
@@ -223,6 +234,38 @@ class MomentumObserver:
         self._w_prev = np.zeros(self._size)
         self._have_k = False
         self._have_w = False
+        self._jit = use_jit(jit)
+        if self._jit:
+            self._init_jit_buffers(uniq, inverse, mats)
+
+    def _init_jit_buffers(self, uniq, inverse, mats) -> None:
+        """The compiled path's flat state (``_k.observer_offsets``); ``_x``, ``_k_prev``, ... become views of it."""
+        n, r = self._size, self._gains.shape[0]
+        ophi, og, end = _k.observer_offsets(n, r)[5:]
+        buf = np.zeros(end)
+        buf[0] = self._inv_dt
+        idx = np.zeros(n, dtype=int) if uniq.shape[0] == 1 else np.asarray(inverse).reshape(-1)
+        buf[ophi:og] = np.stack([mats[i][0] for i in idx]).reshape(-1)
+        buf[og:end] = np.stack([mats[i][1] for i in idx]).reshape(-1)
+        self._buf = buf
+        self._ib = np.array([n, r, _k.QUADRATURE_CODES[self._quadrature], 0, 0], dtype=np.int64)
+        self._bind_jit_views()
+
+    def _bind_jit_views(self) -> None:
+        n, r = self._size, self._gains.shape[0]
+        ox, ot, okp, owp, oraw, _, _, _ = _k.observer_offsets(n, r)
+        buf = self._buf
+        self._x = buf[ox:ot].reshape(n, r)
+        self._k_prev = buf[okp:owp]
+        self._w_prev = buf[owp:oraw]
+        self._raw = buf[oraw : oraw + n]
+        self._x_spare = None  # the compiled step updates _x in place
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore a pickled or deep-copied observer (the compiled path's state arrays are views of ``_buf``)."""
+        self.__dict__.update(state)
+        if self.__dict__.get("_jit"):
+            self._bind_jit_views()
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -316,6 +359,9 @@ class MomentumObserver:
         self._have_w = known_force is not None
         if self._have_w:
             self._w_prev[:] = as_vector(known_force, "known_force", n)
+        if self._jit:
+            self._ib[3] = self._have_k
+            self._ib[4] = self._have_w
 
     def update(self, momentum, known_force) -> np.ndarray:
         """Advance one sample and return the estimate ``F_hat`` of the generalized disturbance.
@@ -338,6 +384,10 @@ class MomentumObserver:
 
     def _step(self, k: np.ndarray, w: np.ndarray) -> np.ndarray:
         """:meth:`update` on checked inputs: float arrays of shape ``(size,)``, finite."""
+        if self._jit:
+            est = np.empty(self._size)
+            _k.momentum_step(self._buf, self._ib, k, w, est)
+            return est
         if not self._have_k:
             self._k_prev[:] = k
             self._w_prev[:] = w
