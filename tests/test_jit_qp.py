@@ -60,3 +60,33 @@ def test_compiled_checks_catch_a_violated_solution():
     _fill((fast,), np.random.default_rng(1))
     fast.ub[:] = 0.5
     assert fast.max_violation(np.full(6, 2.0)) >= 1.5
+
+
+def test_daqp_partial_updates_match_cold_solves():
+    """Warm DAQP fed only the changed blocks gives the solution of a cold solve, whichever block changed."""
+    rng = np.random.default_rng(5)
+    n, n_eq, n_in = 8, 2, 6
+    warm = QPSolver(n, n_eq, n_in, True, jit=True)
+    cold = QPSolver(n, n_eq, n_in, True, jit=True, warm_start=False)
+
+    def random_block(name):
+        if name == "P":
+            L = rng.standard_normal((n, n))
+            return L @ L.T + n * np.eye(n)
+        if name in ("lb", "ub"):
+            return (-1.0 if name == "lb" else 1.0) * (1.0 + np.abs(rng.standard_normal(n)))
+        shape = getattr(warm, name).shape
+        return rng.standard_normal(shape) + (2.0 if name == "h" else 0.0)
+
+    data = {k: random_block(k) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
+    changes = ["P", "q", "G", "h", "A", "b", "lb", "ub", None, "P", "q", "P", "G", "b"] * 3
+    for step, name in enumerate(changes):
+        if name is not None:
+            data[name] = random_block(name)
+        for qp in (warm, cold):
+            for k, v in data.items():
+                getattr(qp, k)[...] = v
+        a, b = warm.solve(), cold.solve()
+        assert a.found and b.found, (step, name)
+        np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-9, err_msg=f"step {step}, changed {name}")
+    assert warm._daqp_model is not None

@@ -48,3 +48,27 @@ def max_violation(C, x, bu, bl, nb, n_in):  # pragma: no cover - compiled
     if math.isfinite(viol) or viol == -math.inf:
         return max(viol, 0.0)
     return math.nan
+
+
+@njit
+def changed_blocks(data, bnd, last_data, last_bnd, n):  # pragma: no cover - compiled
+    """Which of ``P | q | C | bounds`` differ from the copies ``last_*`` (bits 1, 2, 4, 8); updates the copies.
+
+    ``data`` is ``QPSolver``'s ``[P, q, C]`` buffer (``P`` is its first ``n * n`` entries, ``q`` the next ``n``),
+    ``bnd`` its ``[bupper, blower]``. Entries are compared with ``!=`` (a NaN always counts as changed).
+    """
+    flags = 0
+    for i in range(data.shape[0]):
+        if data[i] != last_data[i]:
+            if i < n * n:
+                flags |= 1
+            elif i < n * n + n:
+                flags |= 2
+            else:
+                flags |= 4
+            last_data[i] = data[i]
+    for i in range(bnd.shape[0]):
+        if bnd[i] != last_bnd[i]:
+            flags |= 8
+            last_bnd[i] = bnd[i]
+    return flags

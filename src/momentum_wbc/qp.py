@@ -200,6 +200,8 @@ class QPSolver:
         self._t2 = np.zeros(nb + m)
         self._x_prev: np.ndarray | None = None
         self._daqp_model: Any = None
+        self._last_data = np.full_like(self._data, np.nan)  # the data DAQP's workspace holds (compiled path)
+        self._last_bnd = np.full_like(self._bnd, np.nan)
         self._daqp_settings = dict(self.solver_options) if solver == "daqp" else {}
         self._sparse = solver in qpsolvers.sparse_solvers and solver not in qpsolvers.dense_solvers
 
@@ -367,6 +369,23 @@ class QPSolver:
             if self._daqp_settings:
                 model.settings = self._daqp_settings
             flag, _ = model.setup(self._P, self._q, self._C, self._bu, self._bl, self._sense.copy())
+            if self._jit:
+                _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
+        elif self._jit:
+            # Hand DAQP only the blocks that changed since its last setup/update: a new H costs a Cholesky
+            # factorization and the constraint transform, which the planner's QP (H fixed between re-plans)
+            # would otherwise redo every tick.
+            changed = _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
+            if changed:
+                flag = model.update(
+                    H=self._P if changed & 1 else None,
+                    f=self._q if changed & 2 else None,
+                    A=self._C if changed & 4 else None,
+                    bupper=self._bu if changed & 8 else None,
+                    blower=self._bl if changed & 8 else None,
+                )
+            else:
+                flag = 1
         else:
             flag = model.update(H=self._P, f=self._q, A=self._C, bupper=self._bu, blower=self._bl)
         if flag < 0:
