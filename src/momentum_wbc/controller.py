@@ -122,7 +122,8 @@ class BipedController:
         mode: ``"standard"``, ``"com"`` or ``"proposed"``.
         config: :class:`ControllerConfig`.
         jit: compiled kernels in the tick (None: when Numba is available, see :mod:`momentum_wbc._jit`);
-            passed on to the WBC; False keeps every stage the controller builds on the NumPy path.
+            passed to the WBC, planner, swing trajectory, observers and torque limiter; False keeps every stage
+            the controller builds on the NumPy path (the robot model has its own ``jit`` option).
     """
 
     def __init__(self, robot, mode: str = "proposed", config: ControllerConfig | None = None, *,
@@ -135,18 +136,18 @@ class BipedController:
         cfg = self.config
         self._jit = use_jit(jit)
         self.wbc = WeightedWBC(robot, cfg.wbc, jit=jit)
-        self.planner = DCMStepPlanner(cfg.planner)
+        self.planner = DCMStepPlanner(cfg.planner, jit=jit)
         self.omega = cfg.planner.omega
         self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits, jit=jit)
-        self.swing = SwingTrajectory(cfg.swing)
+        self.swing = SwingTrajectory(cfg.swing, jit=jit)
         self.gait = GaitState(T=cfg.planner.step_duration)
         self.leg_observer = None
         self.com_observer = None
         if mode == "proposed":
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
-            self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg)
+            self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg, jit=jit)
         elif mode == "com":
-            self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer)
+            self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer, jit=jit)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
@@ -368,17 +369,16 @@ class BipedController:
             est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
             tau_st = est.tau_ext_stance if cfg.compensate_stance else None
             tau_sw = est.tau_ext_swing
-            obs_info = {
-                "leg": est,
-                "f_hat_ext": est.f_hat.sum(axis=0),
-                "f_hat_swing": est.f_hat_sw.sum(axis=0),
-            }
+            obs_info = {"leg": est}  # the sums below are logging, after the stage's clock
         elif self.com_observer is not None:
             w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
             tau_st = np.zeros(robot.nv)
             tau_st[:6] = w_hat
             obs_info = {"com_wrench": w_hat, "f_hat_ext": w_hat[:3].copy()}
         t_obs = time.perf_counter()
+        if "leg" in obs_info:
+            obs_info["f_hat_ext"] = est.f_hat.sum(axis=0)
+            obs_info["f_hat_swing"] = est.f_hat_sw.sum(axis=0)
 
         # --- WBC
         sol = self.wbc.solve(

@@ -38,7 +38,9 @@ def validate_urdf(path: str | Path, config: RobotConfig) -> None:
             raise InputError(f"config.foot_frames[{foot!r}]={link!r} is not a link of the URDF; links: {links}")
 
 
-def load_robot(name_or_urdf_path: str | Path = "bruce", config: RobotConfig | None = None) -> PinocchioRobot:
+def load_robot(
+    name_or_urdf_path: str | Path = "bruce", config: RobotConfig | None = None, *, jit: bool | None = None
+) -> PinocchioRobot:
     """Load a biped as a :class:`PinocchioRobot`.
 
     Args:
@@ -46,6 +48,7 @@ def load_robot(name_or_urdf_path: str | Path = "bruce", config: RobotConfig | No
             URDF file, which then needs ``config``.
         config: overrides the registered configuration; required for a URDF path. Its ``urdf_path`` is set
             from the path when given.
+        jit: the model's compiled update kernels (None: when Numba is available; False: the NumPy reference).
 
     Raises:
         RobotNotFound: unknown name, or a path that is not a URDF file.
@@ -67,6 +70,6 @@ def load_robot(name_or_urdf_path: str | Path = "bruce", config: RobotConfig | No
             raise RobotNotFound(key, list(ROBOT_CONFIGS))
         config.urdf_path = key
     validate_urdf(config.urdf_path, config)
-    robot = PinocchioRobot(config)
+    robot = PinocchioRobot(config, jit=jit)
     LOGGER.debug("loaded %r", robot)
     return robot

@@ -1,0 +1,44 @@
+"""The whole tick with every compiled kernel against the all-NumPy reference, fed the same closed-loop states."""
+
+import numpy as np
+import pytest
+
+import momentum_wbc
+from momentum_wbc._jit import jit_available
+from momentum_wbc.controller import BipedController
+
+pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed or MOMENTUM_WBC_JIT=0")
+
+
+@pytest.mark.parametrize("mode", ["proposed", "com"])
+def test_compiled_tick_equals_numpy_tick(mode):
+    from momentum_wbc.sim.plant import MujocoPlant
+
+    fast_robot = momentum_wbc.load_robot("bruce")
+    ref_robot = momentum_wbc.load_robot("bruce", jit=False)
+    fast, ref = BipedController(fast_robot, mode=mode), BipedController(ref_robot, mode=mode, jit=False)
+    assert fast._jit and fast_robot._jit and not ref._jit and not ref_robot._jit
+    plant = MujocoPlant(fast_robot)
+    plant.reset(fast_robot.stand_configuration())
+    worst, n_swing = 0.0, 0
+    for _ in range(1000):
+        t = plant.time
+        q, v = plant.state()
+        c = plant.contacts()
+        for ctl in (fast, ref):
+            if t >= 0.3 and not ctl.gait.walking:
+                ctl.start_walking(t)
+        if fast.gait.walking and fast.gait.stance_side == "left":
+            plant.set_push(plant.foot_body_ids[0], np.array([3.0, 0.0, 0.0]))  # on the swing foot
+        else:
+            plant.clear_push()
+        cmd = (0.2 * min(1.0, max(0.0, t - 0.3)), 0.0, 0.0)
+        tau, _, _, info = fast.step(t, q, v, c, cmd)
+        tau_ref, _, _, info_ref = ref.step(t, q, v, c, cmd)
+        worst = max(worst, float(np.abs(tau - tau_ref).max()))
+        n_swing += info["phase"] != 0
+        assert info["phase"] == info_ref["phase"]
+        plant.step(tau, 2)
+    assert n_swing > 500
+    # Rounding differences only (the condensed QP amplifies them by the conditioning of its eliminated block).
+    assert worst < 1e-5, worst
