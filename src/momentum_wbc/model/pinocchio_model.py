@@ -14,6 +14,10 @@ get ``computeCentroidalMapTimeVariation`` and ``forwardKinematics(q, v, 0)`` as 
 rigid on their feet, so their positions, Jacobians and drifts follow from the two feet's in a few array
 operations (no per-point Pinocchio calls).
 
+With Numba (see :mod:`momentum_wbc._jit`), everything after the Pinocchio calls runs as one compiled kernel
+(:func:`momentum_wbc.model._kernels.model_update`), which also reads the feet from Pinocchio's joint quantities
+instead of calling the frame functions; the NumPy methods here are the reference it is tested against.
+
 CoM coordinates (paper eq 3): ``nu = T v = [xdot_c, omega_c, qdot]`` with
 
 .. math::
@@ -33,8 +37,19 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from .._jit import use_jit
 from .._validation import as_vector
 from ..exceptions import FrameNotFound, InputError, JointNotFound
+from ._kernels import (
+    NARROW_FIELDS,
+    WIDE_FIELDS,
+    buffer_layout,
+    coriolis_c,
+    field_shapes,
+    load_state,
+    model_update,
+    state_norm,
+)
 from .base import FEET, RobotConfig
 
 LOGGER = logging.getLogger(__name__)
@@ -106,8 +121,13 @@ class PinocchioRobot:
     frame and ``qdot`` in the model's (URDF tree) joint order, listed in :attr:`joint_names`; per-joint config
     arrays given in ``config.leg_joints`` order are permuted to it once, here.
 
+    Every array attribute is preallocated and updated in place by :meth:`update` (the compiled path holds
+    references to them: assign into them, do not rebind them).
+
     Args:
         config: the robot's :class:`RobotConfig`.
+        jit: compiled kernels for :meth:`update` and :attr:`C_c` (None: when Numba is available, see
+            :func:`momentum_wbc._jit.use_jit`); False keeps the NumPy reference path.
 
     Attributes:
         model, data: the Pinocchio model and data.
@@ -116,8 +136,9 @@ class PinocchioRobot:
         joint_names: leg joints in the order of ``qdot``.
     """
 
-    def __init__(self, config: RobotConfig):
+    def __init__(self, config: RobotConfig, jit: bool | None = None):
         self.config = config
+        self._jit = use_jit(jit)
         self.model = build_pinocchio_model(config)
         self.data = self.model.createData()
         self.nq, self.nv = self.model.nq, self.model.nv
@@ -160,38 +181,23 @@ class PinocchioRobot:
     def _alloc(self) -> None:
         nv, n_p = self.nv, self.n_points
         self.q = pin.neutral(self.model)
-        self.v = np.zeros(nv)
-        self.M = np.zeros((nv, nv))
-        self.nle = np.zeros(nv)
-        self.gravity = np.zeros(nv)
+        # v, M, nle, gravity, com, vcom, hg, R_base, T, T_inv, Tdot, nu, M_c, h_c, the foot and point arrays and
+        # some scratch are row blocks of two zeroed buffers (nv and 3 wide), the compiled kernel's arguments.
+        n_wide, n_narrow, self._klayout = buffer_layout(nv, n_p)
+        self._kwide = np.zeros((n_wide, nv))
+        self._knarrow = np.zeros((n_narrow, 3))
+        self._bind_buffer_views()
+        self.R_base[:] = np.eye(3)
+        self.T[:] = np.eye(nv)
+        self.T_inv[:] = np.eye(nv)
         self._C = np.zeros((nv, nv))
-        self.R_base = np.eye(3)
-        self.com = np.zeros(3)
-        self.vcom = np.zeros(3)
-        self.hg = np.zeros(6)
-        self.T = np.eye(nv)
-        self.T_inv = np.eye(nv)
-        self.Tdot = np.zeros((nv, nv))
-        self.nu = np.zeros(nv)
-        self.M_c = np.zeros((nv, nv))
         self._C_c = np.zeros((nv, nv))
-        self.h_c = np.zeros(nv)
-        self.point_pos = np.zeros((n_p, 3))
-        self.point_jac = np.zeros((n_p, 3, nv))
-        self.point_jac_c = np.zeros((n_p, 3, nv))
-        self.point_drift = np.zeros((n_p, 3))
-        self.point_drift_c = np.zeros((n_p, 3))
-        self.foot_pos = np.zeros((2, 3))
-        self.foot_rot = np.zeros((2, 3, 3))
-        self.foot_jac = np.zeros((2, 6, nv))
         self._zero_a = np.zeros(nv)
         self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._coriolis_stale = False
         self._coriolis_c_stale = False
         # CoM-coordinate scratch: the skew matrix of the base angular velocity, M T^-1 dT/dt, R^T [X B].
         self._skew = np.zeros((3, 3))
-        self._MTiTd = np.zeros((nv, nv))
-        self._w = np.zeros(nv)
         self._RtXB = np.zeros((3, nv - 3))
         # Point kinematics from the feet (the points are rigid on their foot frames; see _point_kinematics):
         # p_k = p_f + r_k, r_k = R_f o_k; [J_k; drift_k] from S = blocks [I, -[r_k]x] on the stacked feet.
@@ -224,29 +230,68 @@ class PinocchioRobot:
         self._av = np.zeros((2, 12))  # rows: stacked foot spatial accelerations (v_dot = 0), foot velocities
         self._avp = np.zeros((2, 3 * n_p))  # the same at the points (linear parts, LOCAL_WORLD_ALIGNED)
         self._drift_tmp = np.zeros(3 * n_p)
+        # Compiled path (_kernels.model_update): the feet's placements in their parent joints (rotation rows,
+        # then the translation), the velocity columns of each foot's supporting joints, scratch.
+        model = self.model
+        self._q_shape, self._v_shape = (self.nq,), (nv,)
+        self._foot_parent = [model.frames[fid].parentJoint for fid in self.foot_frame_ids]
+        for k, fid in enumerate(self.foot_frame_ids):
+            placement = model.frames[fid].placement
+            self._foot_pl[k, :3] = placement.rotation
+            self._foot_pl[k, 3] = placement.translation
+            for jid in list(model.supports[self._foot_parent[k]])[1:]:
+                joint = model.joints[jid]
+                self._support[k, joint.idx_v : joint.idx_v + joint.nv] = 1.0
+        self._point_offsets[:] = self._offsets.reshape(n_p, 3)
+        self._point_foot64 = self.point_foot.astype(np.int64)
         self._all_terms_complete = self._check_all_terms()
         self._bind_data_views()
 
-    _DATA_VIEWS = ("_d_M", "_d_nle", "_d_g", "_d_com", "_d_vcom", "_d_hg", "_d_R", "_d_Ag3", "_d_dAg3")
+    def _bind_buffer_views(self) -> None:
+        """Set the attributes in ``_kernels.WIDE_FIELDS`` and ``NARROW_FIELDS`` to their views of the buffers."""
+        shapes = field_shapes(self.nv, self.n_points)
+        n_wide = len(WIDE_FIELDS)
+        for k, name in enumerate(WIDE_FIELDS + NARROW_FIELDS):
+            buf = self._kwide if k < n_wide else self._knarrow
+            start, stop = self._klayout[k]
+            setattr(self, name, buf[start:stop].reshape(shapes[name]))  # a view: the blocks are contiguous
+
+    _DATA_VIEWS = (
+        "_d_M", "_d_nle", "_d_g", "_d_com", "_d_vcom", "_d_hg", "_d_R", "_d_Ag3", "_d_dAg3", "_d_C", "_kargs"
+    )  # fmt: skip
 
     def _bind_data_views(self) -> None:
-        """Views of Pinocchio's result buffers in ``self.data`` (Pinocchio never reallocates them)."""
+        """Views of Pinocchio's result buffers in ``self.data`` (Pinocchio never reallocates them).
+
+        Also the argument tuple of the compiled :func:`~momentum_wbc.model._kernels.model_update`, which holds
+        these views and the robot's output arrays.
+        """
         data = self.data
         self._d_M, self._d_nle, self._d_g = data.M, data.nle, data.g
         self._d_com, self._d_vcom, self._d_hg = data.com[0], data.vcom[0], data.hg.vector
         self._d_R = data.oMi[1].rotation
         self._d_Ag3, self._d_dAg3 = data.Ag[:3], data.dAg[:3]
+        self._d_C = data.C
+        feet = []
+        for jid in self._foot_parent:
+            feet += [data.oMi[jid].rotation, data.oMi[jid].translation, data.a[jid].vector]
+        self._kargs = (
+            self._d_M, self._d_nle, self._d_g, self._d_com, self._d_vcom, self._d_hg, self._d_R, data.Ag, data.dAg,
+            data.J, *feet, self.mass, self._point_foot64, self._kwide, self._knarrow,
+            self._klayout,
+        )  # fmt: skip
 
     def __getstate__(self) -> dict:
-        """Pickle and deepcopy state without the views into ``self.data`` (a copy would detach them)."""
+        """Pickle and deepcopy state without the views into ``self.data`` and the buffer (copies would detach them)."""
         state = self.__dict__.copy()
-        for key in self._DATA_VIEWS:
+        for key in self._DATA_VIEWS + WIDE_FIELDS + NARROW_FIELDS:
             state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict) -> None:
-        """Restore the state and bind the views to the restored ``self.data``."""
+        """Restore the state and bind the views to the restored ``self.data`` and buffer."""
         self.__dict__.update(state)
+        self._bind_buffer_views()
         self._bind_data_views()
 
     def _check_all_terms(self) -> bool:
@@ -278,21 +323,27 @@ class PinocchioRobot:
             InputError: wrong size, non-finite entries, or a quaternion norm off by more than
                 :data:`QUATERNION_NORM_TOLERANCE`.
         """
-        # Fast path for float64 vectors of the right size whose sums are finite (hence all entries); anything
-        # else, including finite entries whose sum overflows, goes through the full checks.
-        if not (
+        # Fast path for float64 vectors of the right size whose entries are finite (compiled: checked one by
+        # one; NumPy: through their sums, so finite entries whose sum overflows go through the full checks).
+        norm = -1.0
+        if (
             type(q) is np.ndarray
             and type(v) is np.ndarray
             and q.dtype == np.float64
             and v.dtype == np.float64
-            and q.shape == (self.nq,)
-            and v.shape == (self.nv,)
-            and math.isfinite(q.sum() + v.sum())
+            and q.shape == self._q_shape
+            and v.shape == self._v_shape
         ):
+            if self._jit:
+                norm = state_norm(q, v)
+            elif math.isfinite(q.sum() + v.sum()):
+                quat = q[3:7]
+                norm = math.sqrt(float(quat @ quat))
+        if norm < 0.0:
             q = as_vector(q, "q", self.nq)
             v = as_vector(v, "v", self.nv)
-        quat = q[3:7]
-        norm = math.sqrt(float(quat @ quat))
+            quat = q[3:7]
+            norm = math.sqrt(float(quat @ quat))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise InputError(f"q[3:7] is the base quaternion (x, y, z, w) and must be unit; its norm is {norm}")
         if norm != 1.0:
@@ -304,10 +355,16 @@ class PinocchioRobot:
     def update(self, q, v) -> None:
         """Recompute all quantities at ``(q, v)`` (see the module docstring for the list).
 
+        The compiled path (``jit``) does not update Pinocchio's frame placements ``data.oMf`` (nothing here
+        reads them); the NumPy path updates the feet's.
+
         Args:
             q: configuration (nq), Pinocchio order, xyzw quaternion.
             v: velocity (nv), base twist in the base frame.
         """
+        if self._jit:
+            self._update_jit(q, v)
+            return
         q, v = self.check_state(q, v)
         model, data = self.model, self.data
         self.q[:] = q
@@ -329,6 +386,29 @@ class PinocchioRobot:
         np.copyto(self.R_base, self._d_R)
         self._update_com_coordinates(v)
         self._point_kinematics(v)
+
+    def _update_jit(self, q, v) -> None:
+        """:meth:`update` with the compiled kernels: load and check the state, Pinocchio, then one kernel."""
+        if not (
+            type(q) is np.ndarray
+            and type(v) is np.ndarray
+            and q.dtype == np.float64
+            and v.dtype == np.float64
+            and q.shape == self._q_shape
+            and v.shape == self._v_shape
+            and load_state(q, v, self.q, self.v, QUATERNION_NORM_TOLERANCE)
+        ):
+            q, v = self.check_state(q, v)  # raises on invalid input; converts other valid input
+            self.q[:] = q
+            self.v[:] = v
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, self.q, self.v)
+        if not self._all_terms_complete:
+            pin.computeCentroidalMapTimeVariation(model, data, self.q, self.v)
+            pin.forwardKinematics(model, data, self.q, self.v, self._zero_a)
+        self._coriolis_stale = True
+        self._coriolis_c_stale = True
+        model_update(*self._kargs)
 
     def _update_com_coordinates(self, v: np.ndarray) -> None:
         """Eq 3-4: T, T^-1, dT/dt, nu, M_c and h_c from the quantities already computed (C_c: lazily)."""
@@ -409,7 +489,7 @@ class PinocchioRobot:
         """``computeCoriolisMatrix`` at the state of the last update (``C``; ``C_c`` follows on its access)."""
         self._coriolis_stale = False
         pin.computeCoriolisMatrix(self.model, self.data, self.q, self.v)
-        self._C[:] = self.data.C
+        np.copyto(self._C, self._d_C)
 
     def _update_coriolis_c(self) -> None:
         """``C_c = T^-T (C - M T^-1 dT/dt) T^-1`` from :attr:`C` at the state of the last update."""
@@ -417,6 +497,9 @@ class PinocchioRobot:
             self._update_coriolis()
         self._coriolis_c_stale = False
         Ti = self.T_inv
+        if self._jit:
+            coriolis_c(self._C, self._MTiTd, Ti, self._C_c, self._MTi)
+            return
         np.matmul(Ti.T, (self._C - self._MTiTd) @ Ti, out=self._C_c)
 
     @property
