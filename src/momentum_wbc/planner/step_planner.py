@@ -222,7 +222,8 @@ class DCMStepPlanner:
         self._rel_yaws_list = self._rel_yaws.tolist()
         self._key = key
         self._last_frame = None  # the previous solution lives in another problem: do not reuse it as a plan
-        qp.reset()
+        # The QP keeps its warm start: same structure, new data (DAQP is handed the changed blocks); a command
+        # change during a velocity ramp would otherwise restart it cold on every tick.
 
     def _load_compiled(self, stance_side: str, command: tuple[float, float, float]) -> None:
         """:meth:`_load` through the kernel ``build_qp`` (a rebuild costs less than the cache's copies)."""
@@ -241,8 +242,7 @@ class DCMStepPlanner:
         self._rel_yaws = rel_yaws
         self._nominal_x = x_nom
         self._key = (stance_side, command)
-        self._last_frame = None  # as in _load
-        self.qp.reset()
+        self._last_frame = None  # as in _load; the warm start is kept, as there
 
     def _build(self, stance_side: str, command: tuple[float, float, float]) -> None:
         cfg = self.config
