@@ -163,3 +163,37 @@ def test_condensed_qp_has_the_full_qps_optimum(robot_name):
         assert full.max_violation(zeta) < 1e-7
         n_active += int((np.abs(full.G @ zeta - full.h) < 1e-9).any())
     assert n_active > 0  # some friction-pyramid rows were active: the inequalities were exercised
+
+
+def test_log3_kernel_matches_pinocchio():
+    import pinocchio as pin
+
+    from momentum_wbc.wbc import _kernels
+
+    rng = np.random.default_rng(11)
+    out = np.empty(3)
+    angles = np.concatenate([[0.0, 1e-12, 1e-7, 1e-5, 2e-5], rng.uniform(0, np.pi - 2e-3, 200)])
+    for ang in angles:
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        Rd = pin.exp3(ang * axis)
+        assert _kernels.log3_relative(Rd, np.eye(3), out)
+        np.testing.assert_allclose(out, ang * axis, rtol=0, atol=1e-13)  # pinocchio.log3: up to 2e-12 off here
+        np.testing.assert_allclose(out, pin.log3(Rd), rtol=0, atol=1e-11)
+        Ra = pin.exp3(rng.normal(size=3))
+        assert _kernels.log3_relative(Rd @ Ra, Ra, out)  # the relative rotation (Rd Ra) Ra^T
+        np.testing.assert_allclose(out, ang * axis, rtol=0, atol=1e-13)
+    assert not _kernels.log3_relative(pin.exp3(np.array([0, 0, np.pi - 1e-4])), np.eye(3), out)
+
+
+def test_orientation_error_near_pi_takes_the_reference_path():
+    import pinocchio as pin
+
+    robot = momentum_wbc.load_robot("bruce")
+    robot.update(robot.stand_configuration(), np.zeros(robot.nv))
+    fast, ref = WeightedWBC(robot, jit=True), WeightedWBC(robot, jit=False)
+    com_ref = momentum_wbc.wbc.CoMReference(pos=robot.com.copy(), rot=pin.exp3(np.array([0, 0, np.pi - 1e-4])))
+    a = fast.solve(np.ones(robot.n_points, bool), com_ref)
+    b = ref.solve(np.ones(robot.n_points, bool), com_ref)
+    _close(a.w_des, b.w_des, "w_des")
+    _close(a.tau_ff, b.tau_ff, "tau_ff", 1e-6)

@@ -136,62 +136,49 @@ def swing_compensation(J_st, J_sw, M_c, tau_sw, out):  # pragma: no cover - comp
 
 
 @njit
+def log3_relative(Ra, Rb, out):  # pragma: no cover - compiled
+    """``out = log(Ra Rb^T)`` (rotation vector, as ``pinocchio.log3``); False within 1e-3 rad of pi.
+
+    ``theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2)`` and ``log R = theta / (2 sin theta) vee(R - R^T)``
+    (the factor's Taylor series below 1e-5 rad). Near pi the axis is ill-conditioned in this form: the caller
+    then uses ``pinocchio.log3``.
+    """
+    R = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = Ra[i, 0] * Rb[j, 0] + Ra[i, 1] * Rb[j, 1] + Ra[i, 2] * Rb[j, 2]
+    vx = R[2, 1] - R[1, 2]
+    vy = R[0, 2] - R[2, 0]
+    vz = R[1, 0] - R[0, 1]
+    s = 0.5 * np.sqrt(vx * vx + vy * vy + vz * vz)
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    theta = np.arctan2(s, c)
+    if theta > np.pi - 1e-3:
+        return False
+    f = 0.5 * (1.0 + theta * theta / 6.0) if theta < 1e-5 else 0.5 * theta / s
+    out[0] = f * vx
+    out[1] = f * vy
+    out[2] = f * vz
+    return True
+
+
+# fmt: off
+@njit
 def build_qp(
-    M_c,
-    h_c,
-    Jc,
-    dc,
-    ppos,
-    nu,
-    hg,
-    com,
-    err,
-    derr,
-    acc6,
-    domega,
-    stance,
-    have_swing_ref,
-    pos_ref,
-    vel_ref,
-    acc_ref,
-    sw_index,
-    foot_mask,
-    t_st,
-    t_sw,
-    t_ext,
-    compensate,
-    orientation,
-    momentum_task,
-    decoupled,
-    kp_com,
-    kd_com,
-    w_com,
-    kp_ori,
-    kd_ori,
-    prm,
-    mg,
-    reg,
-    At,
-    bt,
-    sqrt_w,
-    P,
-    g,
-    A,
-    b,
-    lb,
-    ub,
-    w_out,
-    swing_acc,
-    comp,
+    M_c, h_c, Jc, dc, ppos, nu, hg, com, R_base, ref_pos, ref_vel, ref_acc, ref_rot, ref_omega, ref_domega, err,
+    derr, stance, have_swing_ref, pos_ref, vel_ref, acc_ref, sw_index, foot_mask, t_st, t_sw, t_ext, compensate,
+    orientation, momentum_task, decoupled, kp_com, kd_com, w_com, kp_ori, kd_ori, prm, mg, reg, At, bt, sqrt_w, P,
+    g, A, b, lb, ub, w_out, swing_acc, comp, condensed, Hr, gr, lbr, ubr, Lx, Y, x0, Ls, z, Z,
 ):  # pragma: no cover - compiled
+    # fmt: on
     """Fill the QP of eq 39 (``P, g, A, b, lb, ub``) at the robot's current update; mirrors ``WeightedWBC.solve``.
 
     Args (arrays are written in place where noted):
         M_c, h_c: CoM-coordinate mass matrix and bias (eq 4). Jc, dc: point Jacobians (n_p, 3, nv) and drifts
-        (n_p, 3) in CoM coordinates. ppos: point positions (n_p, 3). nu, hg, com: CoM-coordinate velocity,
-        centroidal momentum, CoM position. err, derr: CoM pose error (the rotational part already set to
-        ``log(R_ref R^T)``) and velocity error, completed here from ``com`` / ``nu`` (their first 3 entries are
-        the position / velocity references on entry). acc6, domega: reference accelerations of eq 25.
+        (n_p, 3) in CoM coordinates. ppos: point positions (n_p, 3). nu, hg, com, R_base: CoM-coordinate
+        velocity, centroidal momentum, CoM position, base orientation. ref_*: the CoM reference of eq 25
+        (:class:`~momentum_wbc.wbc.CoMReference`). err, derr: CoM pose error ``[r_ref - r, log(R_ref R^T)]``
+        and velocity error (written).
         stance: bool per point. have_swing_ref: swing references given. pos_ref, vel_ref, acc_ref: flat swing
         references (3 n_p). sw_index: (2, n_sw) flat indices of the swing rows per foot; foot_mask: (2, n_p)
         points of each foot. t_st, t_sw, t_ext:
@@ -201,9 +188,14 @@ def build_qp(
         w_out: eq 25's wrench (written). swing_acc: eq 33's accelerations (written). comp: eq 33's correction
         (written when computed).
 
+        condensed: also run :func:`condense` into ``Hr, gr`` (with its scratch ``Lx, Y, x0, Ls, z, Z``) and copy
+        the force bounds into ``lbr, ubr``.
+
     Returns:
         ``1 * right swinging + 2 * left swinging + 4 * compensation computed``, or -1 if eq 33's systems are
-        singular (the caller then builds with NumPy, whose ``numpy.linalg.solve`` raises as before).
+        singular (the caller then builds with NumPy, whose ``numpy.linalg.solve`` raises as before), -2 if the
+        condensation failed (the full problem is filled), -3 if the orientation error is within 1e-3 rad of pi
+        (nothing is filled: the caller builds with NumPy and ``pinocchio.log3``).
     """
     nv = M_c.shape[0]
     n_p = Jc.shape[0]
@@ -213,16 +205,18 @@ def build_qp(
     r_st = 9
     r_sw = 9 + 3 * n_p
     # --- eq 25 and the errors
+    if not log3_relative(ref_rot, R_base, err[3:]):
+        return -3
     for a in range(3):
-        err[a] -= com[a]
-        derr[a] -= nu[a]
-        derr[3 + a] -= nu[3 + a]
+        err[a] = ref_pos[a] - com[a]
+        derr[a] = ref_vel[a] - nu[a]
+        derr[3 + a] = ref_omega[a] - nu[3 + a]
     for r in range(6):
         s = 0.0
         for c in range(3):
-            s += M_c[r, c] * acc6[c]
+            s += M_c[r, c] * ref_acc[c]
         for c in range(3):
-            s += M_c[r, 3 + c] * acc6[3 + c]
+            s += M_c[r, 3 + c] * ref_domega[c]
         w_out[r] = kp_com[r] * err[r] + kd_com[r] * derr[r] + s
     for a in range(3):
         w_out[a] -= mg[a]
@@ -237,7 +231,7 @@ def build_qp(
         bt[r] = w_out[r] - t_st[r]
     # --- orientation task (columns 3:6, identity, set once by the caller)
     for a in range(3):
-        bt[6 + a] = kp_ori[a] * err[3 + a] + kd_ori[a] * derr[3 + a] + domega[a] if orientation else 0.0
+        bt[6 + a] = kp_ori[a] * err[3 + a] + kd_ori[a] * derr[3 + a] + ref_domega[a] if orientation else 0.0
     # --- stance no-slip (eq 36) and swing rows (eq 28)
     for k in range(n_p):
         for a in range(3):
@@ -373,6 +367,12 @@ def build_qp(
             for a in range(3):
                 lb[c + a] = 0.0
                 ub[c + a] = 0.0
+    if condensed:
+        for c in range(n - nv):
+            lbr[c] = lb[nv + c]
+            ubr[c] = ub[nv + c]
+        if not condense(P, g, A, b, nv, Hr, gr, Lx, Y, x0, Ls, z, Z):
+            return -2
     return flags
 
 

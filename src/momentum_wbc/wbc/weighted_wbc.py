@@ -30,7 +30,7 @@ import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve, lapack
 
 from .._jit import use_jit
-from .._validation import as_vector
+from .._validation import as_matrix, as_vector
 from ..exceptions import InputError
 from ..qp import QPResult, QPSolver
 from . import _kernels as _k
@@ -330,16 +330,20 @@ class WeightedWBC:
             t_ext = t_ext + t_sw
         compensate_swing = compensate_swing and cfg.swing_compensation != "inverse_dynamics"
 
-        build = self._build_compiled if self._jit else self._build_numpy
-        w_des, swing_acc_des, compensation = build(
-            stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing and tau_ext_swing is not None
-        )
-        if cfg.qp_form == "condensed":
-            result = self._solve_condensed()
-        elif cfg.qp_form == "full":
-            result = qp.solve()
-        else:
+        if cfg.qp_form not in ("condensed", "full"):
             raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
+        condensed = cfg.qp_form == "condensed"
+        compensate_swing = compensate_swing and tau_ext_swing is not None
+        if self._jit:
+            w_des, swing_acc_des, compensation, done = self._build_compiled(
+                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, condensed
+            )
+        else:
+            w_des, swing_acc_des, compensation = self._build_numpy(
+                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing
+            )
+            done = False
+        result = self._solve_condensed(done) if condensed else qp.solve()
         used_fallback = False
         if result.found and result.x is not None:
             zeta = result.x
@@ -451,16 +455,13 @@ class WeightedWBC:
 
         return w_des, swing_acc_des, compensation
 
-    def _build_compiled(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing):
-        """:meth:`_build_numpy` through the compiled :func:`~momentum_wbc.wbc._kernels.build_qp`."""
-        robot, cfg, qp = self.robot, self.config, self.qp
-        err, derr, acc = self._err, self._derr, self._acc
-        err[:3] = com_ref.pos
-        err[3:] = pin.log3(com_ref.rot @ robot.R_base.T)
-        derr[:3] = com_ref.vel
-        derr[3:] = com_ref.omega
-        acc[:3] = com_ref.acc
-        acc[3:] = com_ref.domega
+    def _build_compiled(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, condensed=False):
+        """:meth:`_build_numpy` through the compiled :func:`~momentum_wbc.wbc._kernels.build_qp`.
+
+        With ``condensed`` the kernel also condenses the problem (:func:`~momentum_wbc.wbc._kernels.condense`)
+        into :attr:`reduced_qp`; the fourth value returned says whether that was done.
+        """
+        robot, cfg, qp, rq = self.robot, self.config, self.qp, self.reduced_qp
         if swing_ref is None:
             pos_ref = vel_ref = acc_ref = self._no_ref
         else:
@@ -481,32 +482,43 @@ class WeightedWBC:
         comp = np.empty(self.n_sw)
         flags = _k.build_qp(
             robot.M_c, robot.h_c, robot.point_jac_c, robot.point_drift_c, robot.point_pos, robot.nu, robot.hg,
-            robot.com, err, derr, acc, acc[3:], stance, swing_ref is not None, pos_ref, vel_ref, acc_ref,
+            robot.com, robot.R_base, _ref(com_ref.pos, "pos"), _ref(com_ref.vel, "vel"), _ref(com_ref.acc, "acc"),
+            _rot(com_ref.rot), _ref(com_ref.omega, "omega"), _ref(com_ref.domega, "domega"), self._err, self._derr,
+            stance, swing_ref is not None, pos_ref, vel_ref, acc_ref,
             self._sw_index2, self._foot_mask, t_st, t_sw, t_ext, compensate_swing,
             momentum and cfg.w_orientation > 0, momentum, cfg.decoupled_dynamics, _param(cfg.kp_com, 6),
             _param(cfg.kd_com, 6), _param(cfg.w_com, 6), _param(cfg.kp_orientation, 3),
             _param(cfg.kd_orientation, 3), prm, self._mg, self._reg, self._A_task, self._b_task, self._sqrt_w,
-            qp.P, qp.q, qp.A, qp.b, qp.lb, qp.ub, w_des, swing_acc_des, comp,
+            qp.P, qp.q, qp.A, qp.b, qp.lb, qp.ub, w_des, swing_acc_des, comp, condensed, rq.P, rq.q, rq.lb, rq.ub,
+            self._Lx, self._Y, self._x0, self._Ls, self._z, self._Z,
         )  # fmt: skip
-        if flags < 0:  # singular eq-33 systems: the reference path (LAPACK) decides what happens
-            return self._build_numpy(stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing)
-        return w_des, swing_acc_des, (comp if flags & 4 else np.zeros(0))
+        if flags == -1 or flags == -3:
+            # Singular eq-33 systems or an orientation error near pi: the reference path (LAPACK, pinocchio.log3)
+            # decides what happens.
+            return (*self._build_numpy(stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing), False)
+        if flags == -2:
+            return w_des, swing_acc_des, comp, False  # the condensation failed: reported by _solve_condensed
+        return w_des, swing_acc_des, (comp if flags & 4 else np.zeros(0)), condensed
 
-    def _solve_condensed(self) -> QPResult:
+    def _solve_condensed(self, condensed: bool = False) -> QPResult:
         """Solve the filled QP in its condensed form (``config.qp_form``, :func:`~momentum_wbc.wbc._kernels.condense`).
+
+        Args:
+            condensed: :attr:`reduced_qp` already holds the condensed problem (the compiled build did it).
 
         Returns a :class:`~momentum_wbc.qp.QPResult` of the full problem: ``x = [nu_dot, f]`` when found.
         """
         qp, rq, nv = self.qp, self.reduced_qp, self.nv
-        if self._jit:
-            ok = _k.condense(qp.P, qp.q, qp.A, qp.b, nv, rq.P, rq.q, self._Lx, self._Y, self._x0, self._Ls, self._z,
-                             self._Z)  # fmt: skip
-        else:
-            ok = self._condense_numpy()
-        if not ok:
-            return QPResult(None, False, "condense_failed", rq.solver, 0.0, None, True)
-        np.copyto(rq.lb, qp.lb[nv:])
-        np.copyto(rq.ub, qp.ub[nv:])
+        if not condensed:
+            if self._jit:
+                ok = _k.condense(qp.P, qp.q, qp.A, qp.b, nv, rq.P, rq.q, self._Lx, self._Y, self._x0, self._Ls,
+                                 self._z, self._Z)  # fmt: skip
+            else:
+                ok = self._condense_numpy()
+            if not ok:
+                return QPResult(None, False, "condense_failed", rq.solver, 0.0, None, True)
+            np.copyto(rq.lb, qp.lb[nv:])
+            np.copyto(rq.ub, qp.ub[nv:])
         res = rq.solve()
         if not res.found or res.x is None:
             return res
@@ -608,3 +620,17 @@ def _flat(x, i: int, size: int) -> np.ndarray:
     if arr.size != size:
         raise InputError(f"swing_ref[{i}] has {arr.size} entries but should have {size} (n_points x 3)")
     return arr
+
+
+def _ref(x, name: str) -> np.ndarray:
+    """A 3-vector of the CoM reference as a float64 array (``com_ref.<name>``)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (3,):
+        return x
+    return as_vector(x, f"com_ref.{name}", 3)
+
+
+def _rot(x) -> np.ndarray:
+    """The CoM reference's rotation matrix as a float64 (3, 3) array."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (3, 3):
+        return x
+    return as_matrix(x, "com_ref.rot", (3, 3))
