@@ -72,3 +72,19 @@ def changed_blocks(data, bnd, last_data, last_bnd, n):  # pragma: no cover - com
             flags |= 8
             last_bnd[i] = bnd[i]
     return flags
+
+
+@njit
+def prepare(data, bnd, last_data, last_bnd, n, n_fixed_rows, check_finite):  # pragma: no cover - compiled
+    """The pre-solve work of ``QPSolver.solve`` for DAQP in one call.
+
+    :func:`data_finite` (when ``check_finite``; -1 if not), then the equality rows' lower bounds set to ``b``
+    (``bnd = [bupper, blower]``, the equality rows after the first ``n_fixed_rows`` = bounds + inequalities),
+    then :func:`changed_blocks` (its flags are returned).
+    """
+    if check_finite and not data_finite(data, bnd):
+        return -1
+    m = bnd.shape[0] // 2
+    for i in range(n_fixed_rows, m):
+        bnd[m + i] = bnd[i]
+    return changed_blocks(data, bnd, last_data, last_bnd, n)

@@ -200,6 +200,7 @@ class QPSolver:
         self._t2 = np.zeros(nb + m)
         self._x_prev: np.ndarray | None = None
         self._daqp_model: Any = None
+        self._changed: int | None = None  # DAQP blocks changed, found by solve() for the next _solve_daqp
         self._last_data = np.full_like(self._data, np.nan)  # the data DAQP's workspace holds (compiled path)
         self._last_bnd = np.full_like(self._bnd, np.nan)
         self._daqp_settings = dict(self.solver_options) if solver == "daqp" else {}
@@ -314,7 +315,14 @@ class QPSolver:
         """
         self.n_solves += 1
         self._last_exception: Exception | None = None
-        if self.check_finite and not self._data_finite():
+        if self._jit and self.solver == "daqp":
+            # finiteness check, equality bounds and DAQP's changed blocks in one compiled call
+            changed = _qk.prepare(self._data, self._bnd, self._last_data, self._last_bnd, self.n,
+                                  self._nb + self.n_in, self.check_finite)  # fmt: skip
+            if changed < 0:
+                return self._fail("non_finite_data", 0.0, None, float("nan"))
+            self._changed = changed
+        elif self.check_finite and not self._data_finite():
             return self._fail("non_finite_data", 0.0, None, float("nan"))
         warm = self.warm_start and (self._daqp_model is not None or self._x_prev is not None)
         x, status, dt, iters, viol = self._attempt(warm)
@@ -361,7 +369,9 @@ class QPSolver:
     def _solve_daqp(self) -> tuple[np.ndarray | None, str, bool, float, int | None]:
         import daqp
 
-        np.copyto(self._bl_eq, self._b)
+        changed, self._changed = self._changed, None  # from solve()'s prepare(), for this call only
+        if changed is None:
+            np.copyto(self._bl_eq, self._b)
         t_start = time.perf_counter()
         model = self._daqp_model
         if model is None:
@@ -369,13 +379,14 @@ class QPSolver:
             if self._daqp_settings:
                 model.settings = self._daqp_settings
             flag, _ = model.setup(self._P, self._q, self._C, self._bu, self._bl, self._sense.copy())
-            if self._jit:
+            if self._jit and changed is None:
                 _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
         elif self._jit:
             # Hand DAQP only the blocks that changed since its last setup/update: a new H costs a Cholesky
             # factorization and the constraint transform, which the planner's QP (H fixed between re-plans)
             # would otherwise redo every tick.
-            changed = _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
+            if changed is None:
+                changed = _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
             if changed:
                 flag = model.update(
                     H=self._P if changed & 1 else None,
@@ -394,7 +405,7 @@ class QPSolver:
         x, _, exitflag, info = model.solve()
         dt = time.perf_counter() - t_start
         self._daqp_model = model
-        status = _DAQP_STATUS.get(exitflag, f"exitflag_{exitflag}")
+        status = _DAQP_STATUS.get(exitflag) or f"exitflag_{exitflag}"
         return x, status, exitflag > 0, dt, int(info["iterations"])
 
     def _solve_qpsolvers(self, warm: bool) -> tuple[np.ndarray | None, str, bool, float, int | None]:

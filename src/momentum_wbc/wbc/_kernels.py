@@ -18,6 +18,9 @@ from .._jit import njit
 
 # Indices of the scalar parameter vector ``prm`` of build_qp.
 P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_W_ORI, P_FZ_MIN, P_FZ_MAX, P_K_AM, N_PRM = range(9)
+# Offsets of the gain vector ``gains`` of build_qp: kp_com (6), kd_com (6), w_com (6), kp_orientation (3),
+# kd_orientation (3).
+G_KP_COM, G_KD_COM, G_W_COM, G_KP_ORI, G_KD_ORI, N_GAINS = 0, 6, 12, 18, 21, 24
 
 
 @njit
@@ -167,7 +170,7 @@ def log3_relative(Ra, Rb, out):  # pragma: no cover - compiled
 def build_qp(
     M_c, h_c, Jc, dc, ppos, nu, hg, com, R_base, ref_pos, ref_vel, ref_acc, ref_rot, ref_omega, ref_domega, err,
     derr, stance, have_swing_ref, pos_ref, vel_ref, acc_ref, sw_index, foot_mask, t_st, t_sw, t_ext, compensate,
-    orientation, momentum_task, decoupled, kp_com, kd_com, w_com, kp_ori, kd_ori, prm, mg, reg, At, bt, sqrt_w, P,
+    orientation, momentum_task, decoupled, gains, prm, mg, reg, At, bt, sqrt_w, P,
     g, A, b, lb, ub, w_out, swing_acc, comp, condensed, Hr, gr, lbr, ubr, Lx, Y, x0, Ls, z, Z,
 ):  # pragma: no cover - compiled
     # fmt: on
@@ -179,12 +182,12 @@ def build_qp(
         velocity, centroidal momentum, CoM position, base orientation. ref_*: the CoM reference of eq 25
         (:class:`~momentum_wbc.wbc.CoMReference`). err, derr: CoM pose error ``[r_ref - r, log(R_ref R^T)]``
         and velocity error (written).
-        stance: bool per point. have_swing_ref: swing references given. pos_ref, vel_ref, acc_ref: flat swing
-        references (3 n_p). sw_index: (2, n_sw) flat indices of the swing rows per foot; foot_mask: (2, n_p)
+        stance: bool per point. have_swing_ref: swing references given. pos_ref, vel_ref, acc_ref: swing
+        references (n_p, 3). sw_index: (2, n_sw) flat indices of the swing rows per foot; foot_mask: (2, n_p)
         points of each foot. t_st, t_sw, t_ext:
         stance, swing and dynamics-row external generalized forces. compensate: apply eq 33. orientation,
-        momentum_task, decoupled: the WBCConfig switches. kp_com ... kd_ori: gains; prm: the scalars indexed by
-        ``P_*``; mg: weight vector m g; reg: diagonal of R. At, bt, sqrt_w: task scratch (written).
+        momentum_task, decoupled: the WBCConfig switches. gains: the vector gains indexed by ``G_*``; prm: the
+        scalars indexed by ``P_*``; mg: weight vector m g; reg: diagonal of R. At, bt, sqrt_w: task scratch (written).
         w_out: eq 25's wrench (written). swing_acc: eq 33's accelerations (written). comp: eq 33's correction
         (written when computed).
 
@@ -217,7 +220,7 @@ def build_qp(
             s += M_c[r, c] * ref_acc[c]
         for c in range(3):
             s += M_c[r, 3 + c] * ref_domega[c]
-        w_out[r] = kp_com[r] * err[r] + kd_com[r] * derr[r] + s
+        w_out[r] = gains[G_KP_COM + r] * err[r] + gains[G_KD_COM + r] * derr[r] + s
     for a in range(3):
         w_out[a] -= mg[a]
     if momentum_task:
@@ -231,7 +234,9 @@ def build_qp(
         bt[r] = w_out[r] - t_st[r]
     # --- orientation task (columns 3:6, identity, set once by the caller)
     for a in range(3):
-        bt[6 + a] = kp_ori[a] * err[3 + a] + kd_ori[a] * derr[3 + a] + ref_domega[a] if orientation else 0.0
+        bt[6 + a] = (
+            gains[G_KP_ORI + a] * err[3 + a] + gains[G_KD_ORI + a] * derr[3 + a] + ref_domega[a] if orientation else 0.0
+        )
     # --- stance no-slip (eq 36) and swing rows (eq 28)
     for k in range(n_p):
         for a in range(3):
@@ -277,9 +282,9 @@ def build_qp(
                 for c in range(nv):
                     xd += J_rows[j, c] * nu[c]
                 cmd[j] = (
-                    acc_ref[idx]
-                    + prm[P_KP_SWING] * (pos_ref[idx] - ppos[idx // 3, idx % 3])
-                    + (prm[P_KD_SWING] * (vel_ref[idx] - xd))
+                    acc_ref[idx // 3, idx % 3]
+                    + prm[P_KP_SWING] * (pos_ref[idx // 3, idx % 3] - ppos[idx // 3, idx % 3])
+                    + (prm[P_KD_SWING] * (vel_ref[idx // 3, idx % 3] - xd))
                 )
             if compensate:
                 J_st = np.empty((3 * n_st, nv))
@@ -304,7 +309,7 @@ def build_qp(
     for r in range(m):
         sqrt_w[r] = 0.0
     for r in range(6):
-        sqrt_w[r] = np.sqrt(w_com[r])
+        sqrt_w[r] = np.sqrt(gains[G_W_COM + r])
     if orientation:
         for a in range(3):
             sqrt_w[6 + a] = np.sqrt(prm[P_W_ORI])

@@ -163,7 +163,8 @@ class WeightedWBC:
             self._foot_mask[f, robot.foot_point_index[f]] = True
         self._sqrt_w = np.zeros(m)
         self._prm = np.zeros(_k.N_PRM)
-        self._no_ref = np.zeros(3 * self.n_p)
+        self._no_ref = np.zeros((self.n_p, 3))
+        self._gains = np.zeros(_k.N_GAINS)
         # Condensed form (config.qp_form): the QP in the forces alone, same pyramids, and the recovery data.
         nf = 3 * self.n_p
         self.reduced_qp = QPSolver(nf, n_in=n_in, bounds=True, solver=cfg.solver)
@@ -465,12 +466,26 @@ class WeightedWBC:
         if swing_ref is None:
             pos_ref = vel_ref = acc_ref = self._no_ref
         else:
-            size = 3 * self.n_p
-            pos_ref, vel_ref, acc_ref = (
-                _flat(swing_ref[0], 0, size),
-                _flat(swing_ref[1], 1, size),
-                _flat(swing_ref[2], 2, size),
-            )
+            shape = self._no_ref.shape
+            pos_ref, vel_ref, acc_ref = swing_ref
+            if not (
+                type(pos_ref) is np.ndarray and type(vel_ref) is np.ndarray and type(acc_ref) is np.ndarray
+                and pos_ref.dtype == np.float64 and vel_ref.dtype == np.float64 and acc_ref.dtype == np.float64
+                and pos_ref.shape == shape and vel_ref.shape == shape and acc_ref.shape == shape
+            ):  # fmt: skip
+                pos_ref, vel_ref, acc_ref = (_points3(r, i, self.n_p) for i, r in enumerate(swing_ref))
+        gains = self._gains
+        try:
+            gains[0:6] = cfg.kp_com
+            gains[6:12] = cfg.kd_com
+            gains[12:18] = cfg.w_com
+            gains[18:21] = cfg.kp_orientation
+            gains[21:24] = cfg.kd_orientation
+        except (ValueError, TypeError) as err:
+            raise InputError(
+                "config.kp_com, kd_com, w_com must be scalars or 6-vectors and config.kp_orientation, "
+                f"kd_orientation scalars or 3-vectors: {err}"
+            ) from err
         prm = self._prm
         prm[:] = (
             cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, cfg.w_orientation, cfg.fz_min, cfg.fz_max,
@@ -486,9 +501,8 @@ class WeightedWBC:
             _rot(com_ref.rot), _ref(com_ref.omega, "omega"), _ref(com_ref.domega, "domega"), self._err, self._derr,
             stance, swing_ref is not None, pos_ref, vel_ref, acc_ref,
             self._sw_index2, self._foot_mask, t_st, t_sw, t_ext, compensate_swing,
-            momentum and cfg.w_orientation > 0, momentum, cfg.decoupled_dynamics, _param(cfg.kp_com, 6),
-            _param(cfg.kd_com, 6), _param(cfg.w_com, 6), _param(cfg.kp_orientation, 3),
-            _param(cfg.kd_orientation, 3), prm, self._mg, self._reg, self._A_task, self._b_task, self._sqrt_w,
+            momentum and cfg.w_orientation > 0, momentum, cfg.decoupled_dynamics, gains, prm, self._mg,
+            self._reg, self._A_task, self._b_task, self._sqrt_w,
             qp.P, qp.q, qp.A, qp.b, qp.lb, qp.ub, w_des, swing_acc_des, comp, condensed, rq.P, rq.q, rq.lb, rq.ub,
             self._Lx, self._Y, self._x0, self._Ls, self._z, self._Z,
         )  # fmt: skip
@@ -602,23 +616,11 @@ def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-def _param(x, size: int) -> np.ndarray:
-    """A gain or weight of the config as a float64 vector of ``size`` (a scalar is broadcast)."""
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (size,):
-        return x
+def _points3(x, i: int, n_p: int) -> np.ndarray:
+    """Swing reference ``swing_ref[i]`` as a finite float64 (n_p, 3) array."""
     arr = np.asarray(x, dtype=float)
-    if arr.ndim == 0:
-        return np.full(size, float(arr))
-    return as_vector(arr, "config gain", size)
-
-
-def _flat(x, i: int, size: int) -> np.ndarray:
-    """Swing reference ``swing_ref[i]`` (n_p x 3) as a contiguous float64 vector of ``size``."""
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.size == size and x.flags.c_contiguous:
-        return x.reshape(-1)
-    arr = np.ascontiguousarray(x, dtype=float).reshape(-1)
-    if arr.size != size:
-        raise InputError(f"swing_ref[{i}] has {arr.size} entries but should have {size} (n_points x 3)")
+    if arr.shape != (n_p, 3):
+        raise InputError(f"swing_ref[{i}] has shape {arr.shape} but should be ({n_p}, 3) (n_points x 3)")
     return arr
 
 
