@@ -377,8 +377,8 @@ class BipedController:
             obs_info = {"com_wrench": w_hat, "f_hat_ext": w_hat[:3].copy()}
         t_obs = time.perf_counter()
         if "leg" in obs_info:
-            obs_info["f_hat_ext"] = est.f_hat.sum(axis=0)
-            obs_info["f_hat_swing"] = est.f_hat_sw.sum(axis=0)
+            obs_info["f_hat_ext"] = _row_sum(est.f_hat)
+            obs_info["f_hat_swing"] = _row_sum(est.f_hat_sw)
 
         # --- WBC
         sol = self.wbc.solve(
@@ -435,3 +435,11 @@ def _fast_command(command) -> tuple[float, float, float] | None:
     if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
         return None
     return (a, b, c)
+
+
+def _row_sum(a: np.ndarray) -> np.ndarray:
+    """``a.sum(axis=0)`` for the few rows of an estimate (row additions cost less than the reduction here)."""
+    out = a[0].copy()
+    for row in a[1:]:
+        out += row
+    return out
