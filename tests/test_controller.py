@@ -72,3 +72,17 @@ def test_walks_in_place_without_falling(bruce, mode):
     coms, ctl, _ = _run(bruce, mode, 2.5, walk_at=0.3)
     assert coms[:, 2].min() > 0.33  # CoM height stays near 0.365 m
     assert ctl.gait.step_index >= 8
+
+
+def test_step_rejects_bad_time(bruce):
+    ctl = BipedController(bruce)
+    q, v = bruce.stand_configuration(), np.zeros(bruce.nv)
+    with pytest.raises(ValueError, match="t="):
+        ctl.step(float("nan"), q, v, np.ones(4, bool))
+    with pytest.raises(ValueError, match="t="):
+        ctl.step("soon", q, v, np.ones(4, bool))
+    ctl.step(0.0, q, v, np.ones(4, bool))
+    ctl.start_walking(0.002)
+    ctl.step(0.002, q, v, np.ones(4, bool))
+    with pytest.raises(ValueError, match="time must not go back"):
+        ctl.step(0.001, q, v, np.ones(4, bool))

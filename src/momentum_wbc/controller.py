@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._jit import use_jit
-from ._validation import as_vector
+from ._validation import as_scalar, as_vector
 from .exceptions import InputError
 from .model.base import FEET
 from .observer import CoMWrenchObserver, LegMomentumObserver, LegObserverConfig, ObserverConfig
@@ -275,6 +275,10 @@ class BipedController:
         """
         t0_wall = time.perf_counter()
         cfg, robot, g = self.config, self.robot, self.gait
+        if type(t) is not float:
+            t = as_scalar(t, "t", "time in [s]")
+        elif not math.isfinite(t):
+            raise InputError(f"t={t!r} but should be a finite time in [s]")
         robot.update(q, v)
         contacts = np.asarray(contacts, dtype=bool)
         if contacts.shape != (robot.n_points,):
@@ -296,6 +300,8 @@ class BipedController:
             st = FEET.index(g.stance_side)
             sw = 1 - st
             t_in = t - g.step_start
+            if t_in < 0.0:
+                raise InputError(f"t={t} is before the current step's start {g.step_start}: time must not go back")
             touched = any(contacts[i] for i in self._foot_points[sw])
             if (touched and t_in >= cfg.touchdown_min_fraction * g.T) or t_in >= g.T + cfg.touchdown_timeout:
                 g.stance_side = FEET[sw]
@@ -311,12 +317,14 @@ class BipedController:
             if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
                 # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
                 # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
-                cmd_plan = (
-                    cmd[0] + self.velocity_correction[0],
-                    cmd[1] + self.velocity_correction[1],
-                    cmd[2],
+                vc = self.velocity_correction
+                cmd_plan = (cmd[0] + float(vc[0]), cmd[1] + float(vc[1]), cmd[2])
+                anchor = g.stance_anchor
+                # plan() without its input checks: every argument is a finite float built here (the state was
+                # checked by robot.update, t and the command at the top of step()).
+                plan = self.planner._plan_checked(
+                    xi[0], xi[1], float(anchor[0]), float(anchor[1]), float(g.heading), g.stance_side, t_in, cmd_plan
                 )
-                plan = self.planner.plan(xi, g.stance_anchor[:2], g.heading, g.stance_side, t_in, cmd_plan)
                 self.last_plan = plan
                 g.T = float(plan.T)
                 g.target = plan.footholds[0].copy()
