@@ -10,12 +10,15 @@ two controllers are built (one on each), and both are fed the same inputs tick b
 first); the result is the ratio of medians per stage, baseline over current, and the largest torque difference.
 Ratios measured this way are robust to the machine's load, absolute figures are not.
 
+``--ab-numpy`` is the same measurement with the NumPy reference path as the baseline: one controller (and
+robot model) built with ``jit=False``, one with the compiled kernels (:mod:`momentum_wbc._jit`).
+
 ``--planner`` adds the step planner's horizons N_s = 1..5 (``bench_planner.py``'s measurement, fewer ticks).
 
 Usage::
 
     python benchmarks/bench_tick.py [--robots bruce,talos,g1] [--ticks 2000] [--solver daqp]
-        [--baseline REV] [--planner] [--json FILE] [--markdown FILE]
+        [--baseline REV] [--ab-numpy] [--planner] [--json FILE] [--markdown FILE]
 """
 
 from __future__ import annotations
@@ -86,7 +89,10 @@ def closed_loop_inputs(robot_name: str, ticks: int):
 
 
 def ab_compare(robot_name: str, rev: str, ticks: int, warmup: int = 100) -> dict:
-    """Baseline-over-current ratio of the per-stage medians, both controllers on the same inputs."""
+    """Baseline-over-current ratio of the per-stage medians, both controllers on the same inputs.
+
+    The baseline is the robot model and WBC of git revision ``rev`` (the rest of the controller is current).
+    """
     with tempfile.TemporaryDirectory() as tmp:
         OldRobot, OldWBC = load_revision(rev, Path(tmp))
         new_robot = load_robot(robot_name)
@@ -94,31 +100,44 @@ def ab_compare(robot_name: str, rev: str, ticks: int, warmup: int = 100) -> dict
         ctl_new = BipedController(new_robot)
         ctl_old = BipedController(old_robot)
         ctl_old.wbc = OldWBC(old_robot, ctl_old.config.wbc)
-        rec = {w: {k: [] for k in KEYS} for w in ("old", "new")}
-        max_dtau = 0.0
-        inputs = closed_loop_inputs(robot_name, warmup + ticks) if new_robot.config.mjcf_path else None
-        rng = np.random.default_rng(0)
-        q0 = new_robot.stand_configuration()
-        for k in range(warmup + ticks):
-            if inputs is not None:
-                t, q, v, c, cmd, walk = inputs[k]
-            else:
-                t = 0.002 * k
-                walk = k >= warmup + ticks // 5
-                q, v = _synthetic_state(new_robot, q0, rng, 0.01)
-                c = _gait_contacts(ctl_new, new_robot, t)
-                cmd = (0.2, 0.0, 0.0) if walk else (0.0, 0.0, 0.0)
-            taus = {}
-            order = (("old", ctl_old), ("new", ctl_new)) if k % 2 else (("new", ctl_new), ("old", ctl_old))
-            for who, ctl in order:
-                if walk and not ctl.gait.walking:
-                    ctl.start_walking(t)
-                tau, _, _, info = ctl.step(t, q, v, c, cmd)
-                taus[who] = tau
-                if k >= warmup:
-                    for key in KEYS:
-                        rec[who][key].append(info["timing"][key])
-            max_dtau = max(max_dtau, float(np.abs(taus["old"] - taus["new"]).max()))
+        return _ab_loop(robot_name, rev, ctl_old, ctl_new, ticks, warmup)
+
+
+def ab_numpy(robot_name: str, ticks: int, warmup: int = 100) -> dict:
+    """The compiled tick against the NumPy reference path (``jit=False`` everywhere), same process and inputs."""
+    ctl_new = BipedController(load_robot(robot_name, jit=True), jit=True)
+    ctl_old = BipedController(load_robot(robot_name, jit=False), jit=False)
+    return _ab_loop(robot_name, "numpy (jit=False)", ctl_old, ctl_new, ticks, warmup)
+
+
+def _ab_loop(robot_name: str, label: str, ctl_old, ctl_new, ticks: int, warmup: int) -> dict:
+    """Feed both controllers the same inputs tick by tick (alternating which goes first); stage medians."""
+    new_robot = ctl_new.robot
+    rec = {w: {k: [] for k in KEYS} for w in ("old", "new")}
+    max_dtau = 0.0
+    inputs = closed_loop_inputs(robot_name, warmup + ticks) if new_robot.config.mjcf_path else None
+    rng = np.random.default_rng(0)
+    q0 = new_robot.stand_configuration()
+    for k in range(warmup + ticks):
+        if inputs is not None:
+            t, q, v, c, cmd, walk = inputs[k]
+        else:
+            t = 0.002 * k
+            walk = k >= warmup + ticks // 5
+            q, v = _synthetic_state(new_robot, q0, rng, 0.01)
+            c = _gait_contacts(ctl_new, new_robot, t)
+            cmd = (0.2, 0.0, 0.0) if walk else (0.0, 0.0, 0.0)
+        taus = {}
+        order = (("old", ctl_old), ("new", ctl_new)) if k % 2 else (("new", ctl_new), ("old", ctl_old))
+        for who, ctl in order:
+            if walk and not ctl.gait.walking:
+                ctl.start_walking(t)
+            tau, _, _, info = ctl.step(t, q, v, c, cmd)
+            taus[who] = tau
+            if k >= warmup:
+                for key in KEYS:
+                    rec[who][key].append(info["timing"][key])
+        max_dtau = max(max_dtau, float(np.abs(taus["old"] - taus["new"]).max()))
     med = {}
     for who in ("old", "new"):
         r = {k: np.asarray(v) for k, v in rec[who].items()}
@@ -128,7 +147,7 @@ def ab_compare(robot_name: str, rev: str, ticks: int, warmup: int = 100) -> dict
     stages = (*STAGES[:-1], "other", "total", "wbc_total")
     return {
         "robot": robot_name,
-        "baseline": rev,
+        "baseline": label,
         "ticks": ticks,
         "median_baseline_s": {k: med["old"][k] for k in stages},
         "median_current_s": {k: med["new"][k] for k in stages},
@@ -206,6 +225,9 @@ def main() -> None:
     parser.add_argument("--solver", default="daqp")
     parser.add_argument("--baseline", default=None, metavar="REV", help="A/B against this git revision")
     parser.add_argument("--ab-ticks", type=int, default=1500)
+    parser.add_argument(
+        "--ab-numpy", action="store_true", help="A/B of the compiled tick against the NumPy path (jit=False)"
+    )
     parser.add_argument("--planner", action="store_true", help="also time the planner horizons N_s = 1..5")
     parser.add_argument("--json", default=None)
     parser.add_argument("--markdown", default=None)
@@ -222,6 +244,13 @@ def main() -> None:
         for name in args.robots.split(","):
             res = ab_compare(name, args.baseline, args.ab_ticks)
             out["ab"].append(res)
+            print(ab_table(res), flush=True)
+            print()
+    if args.ab_numpy:
+        out["ab_numpy"] = []
+        for name in args.robots.split(","):
+            res = ab_numpy(name, args.ab_ticks)
+            out["ab_numpy"].append(res)
             print(ab_table(res), flush=True)
             print()
     if args.planner:

@@ -240,22 +240,25 @@ class BipedController:
         self._td_time = t
 
     def _joint_command(self, sol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Eq 41 before the limits.
+        """Eq 41 within the torque limits.
 
-        ``qd_des = qd + qdd dt``, ``q_des = q + qd_des dt`` and ``tau_ff + Kp (q_des - q) + Kd (qd_des - qd)``.
+        ``qd_des = qd + qdd dt``, ``q_des = q + qd_des dt`` and ``tau_ff + Kp (q_des - q) + Kd (qd_des - qd)``,
+        limited by :attr:`limiter`.
         """
         robot, cfg = self.robot, self.config
         wcfg = cfg.wbc
         if self._jit:
             nj = robot.nj
-            qd_des, q_des, tau = np.empty(nj), np.empty(nj), np.empty(nj)
-            _wk.joint_pd(robot.q, robot.v, sol.nu_dot, sol.tau_ff, cfg.dt, wcfg.kp_joint, wcfg.kd_joint,
-                         q_des, qd_des, tau)  # fmt: skip
+            lim = self.limiter
+            qd_des, q_des, tau_raw, tau = np.empty(nj), np.empty(nj), np.empty(nj), np.empty(nj)
+            if not _wk.joint_command(robot.q, robot.v, sol.nu_dot, sol.tau_ff, cfg.dt, wcfg.kp_joint, wcfg.kd_joint,
+                                     lim.tau_max, lim._G_k, lim._h_k, q_des, qd_des, tau_raw, tau):  # fmt: skip
+                tau = lim(tau_raw)  # outside the coupled limits (a projection QP) or not finite
             return qd_des, q_des, tau
         qd_des = robot.v[6:] + sol.nu_dot[6:] * cfg.dt
         q_des = robot.q[7:] + qd_des * cfg.dt
         tau = sol.tau_ff + wcfg.kp_joint * (q_des - robot.q[7:]) + wcfg.kd_joint * (qd_des - robot.v[6:])
-        return qd_des, q_des, tau
+        return qd_des, q_des, self.limiter(tau)
 
     # ------------------------------------------------------------------ the tick
     def step(self, t: float, q, v, contacts, command=(0.0, 0.0, 0.0)):
@@ -385,8 +388,11 @@ class BipedController:
             obs_info = {"com_wrench": w_hat, "f_hat_ext": w_hat[:3].copy()}
         t_obs = time.perf_counter()
         if "leg" in obs_info:
-            obs_info["f_hat_ext"] = _row_sum(est.f_hat)
-            obs_info["f_hat_swing"] = _row_sum(est.f_hat_sw)
+            f, f_sw = est.f_hat, est.f_hat_sw
+            if len(f) == 2:  # one point per foot (the default): a row addition costs less than a reduction
+                obs_info["f_hat_ext"], obs_info["f_hat_swing"] = f[0] + f[1], f_sw[0] + f_sw[1]
+            else:
+                obs_info["f_hat_ext"], obs_info["f_hat_swing"] = f.sum(axis=0), f_sw.sum(axis=0)
 
         # --- WBC
         sol = self.wbc.solve(
@@ -401,7 +407,6 @@ class BipedController:
             self.qp_failures += 1
         t_wbc = time.perf_counter()
         qd_des, q_des, tau = self._joint_command(sol)
-        tau = self.limiter(tau)
         self._tau_prev = tau.copy()
         self._forces_prev = sol.forces.copy()
         self.ticks += 1
@@ -443,11 +448,3 @@ def _fast_command(command) -> tuple[float, float, float] | None:
     if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
         return None
     return (a, b, c)
-
-
-def _row_sum(a: np.ndarray) -> np.ndarray:
-    """``a.sum(axis=0)`` for the few rows of an estimate (row additions cost less than the reduction here)."""
-    out = a[0].copy()
-    for row in a[1:]:
-        out += row
-    return out

@@ -566,3 +566,17 @@ def expand(f, Y, x0, z, Z, zeta):  # pragma: no cover - compiled
         zeta[i] = s
     for c in range(f.shape[0]):
         zeta[nv + c] = f[c]
+
+
+@njit
+def joint_command(q, v, nu_dot, tau_ff, dt, kp, kd, tau_max, G, h_tol, q_des, qd_des, tau_raw, tau):  # pragma: no cover
+    """:func:`joint_pd` then :func:`clip_in_polytope` in one call (``tau_raw`` unclipped, ``tau`` clipped).
+
+    Returns True if ``tau`` is final: every entry finite and inside the coupled limits; else the caller projects
+    ``tau_raw`` with ``TorqueLimiter``.
+    """
+    joint_pd(q, v, nu_dot, tau_ff, dt, kp, kd, q_des, qd_des, tau_raw)
+    for j in range(tau_raw.shape[0]):
+        if not np.isfinite(tau_raw[j]):
+            return False
+    return clip_in_polytope(tau_raw, tau_max, G, h_tol, tau)
