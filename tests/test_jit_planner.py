@@ -252,13 +252,13 @@ def test_closed_loop_walk_with_pushes_equals_numpy():
     ref_planner = DCMStepPlanner(ctl.config.planner, jit=False)
     ref_swing = SwingTrajectory(ctl.config.swing, jit=False)
     worst = {"plan": 0.0, "swing": 0.0, "n_plan": 0, "n_replan": 0, "sides": set()}
-    plan, swing = ctl.planner.plan, ctl.swing
+    plan, swing = ctl.planner._plan_checked, ctl.swing  # the controller's call (plan() minus its input checks)
 
     def mirrored_plan(*args):
-        a, b = plan(*args), ref_planner.plan(*args)
+        a, b = plan(*args), ref_planner._plan_checked(*args)
         worst["plan"] = max(worst["plan"], _same_plan(a, b))
         worst["n_plan"] += 1
-        worst["sides"].add(args[3])
+        worst["sides"].add(args[5])
         return a
 
     start, replan, evaluate = swing.start, swing._replan, swing._eval
@@ -278,7 +278,7 @@ def test_closed_loop_walk_with_pushes_equals_numpy():
         worst["swing"] = max(worst["swing"], _close(np.array(a), np.array(ref_swing._eval(t)), "swing", 1e-11))
         return a
 
-    ctl.planner.plan = mirrored_plan
+    ctl.planner._plan_checked = mirrored_plan
     swing.start, swing._replan, swing._eval = mirrored_start, mirrored_replan, mirrored_eval
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())

@@ -321,6 +321,11 @@ class QPSolver:
                                   self._nb + self.n_in, self.check_finite)  # fmt: skip
             if changed < 0:
                 return self._fail("non_finite_data", 0.0, None, float("nan"))
+            if self._daqp_model is not None and self.warm_start:
+                result = self._solve_daqp_warm(changed)
+                if result is not None:
+                    return result
+                changed = 0  # the workspace already holds this data: the general path below retries, then cold
             self._changed = changed
         elif self.check_finite and not self._data_finite():
             return self._fail("non_finite_data", 0.0, None, float("nan"))
@@ -335,6 +340,45 @@ class QPSolver:
             return self._fail(status, dt, iters, viol)
         self._x_prev = x
         result = QPResult(x.copy(), True, status, self.solver, dt, iters, False, viol)
+        self.last_result = result
+        return result
+
+    def _solve_daqp_warm(self, changed: int) -> QPResult | None:
+        """The common case of :meth:`solve` in one place: a warm DAQP workspace handed the changed blocks.
+
+        Returns the result when DAQP succeeds and the solution passes the feasibility check, else None (the
+        caller then takes the general path: a warm retry, then a cold start, then the fallback).
+        """
+        model = self._daqp_model
+        t_start = time.perf_counter()
+        try:
+            if changed:
+                flag = model.update(
+                    H=self._P if changed & 1 else None,
+                    f=self._q if changed & 2 else None,
+                    A=self._C if changed & 4 else None,
+                    bupper=self._bu if changed & 8 else None,
+                    blower=self._bl if changed & 8 else None,
+                )
+                if flag < 0:
+                    return None
+            x, _, exitflag, info = model.solve()
+        except Exception:  # noqa: BLE001 (the general path reports it)
+            return None
+        dt = time.perf_counter() - t_start
+        if exitflag <= 0 or x is None:
+            return None
+        if self.feasibility_tol is None:
+            viol = 0.0 if math.isfinite(float(x @ x)) else float("nan")
+            if viol != 0.0:
+                return None
+        else:
+            viol = _qk.max_violation(self._C, x, self._bu, self._bl, self._nb, self.n_in)
+            if not viol <= self.feasibility_tol:  # NaN fails too
+                return None
+        self._x_prev = x
+        status = _DAQP_STATUS.get(exitflag) or f"exitflag_{exitflag}"
+        result = QPResult(x.copy(), True, status, "daqp", dt, int(info["iterations"]), False, viol)
         self.last_result = result
         return result
 
