@@ -45,3 +45,15 @@ def test_run_bench_rejects_bad_input():
         run_bench("bruce", ticks=5, drive="nope")
     with pytest.raises(ValueError, match="nope"):
         run_bench("bruce", solver="nope", ticks=5)
+
+
+def test_run_bench_replay_schema():
+    pytest.importorskip("mujoco")
+    res = run_bench("bruce", ticks=400, warmup=100, drive="replay")
+    _check_schema(res, "bruce", 400)
+    assert res["drive"] == "replay" and res["walking_ticks"] > 0  # the replay starts walking at 0.5 s as recorded
+
+
+def test_run_bench_replay_needs_a_plant():
+    with pytest.raises(InputError, match="replay"):
+        run_bench("talos", ticks=10, drive="replay")

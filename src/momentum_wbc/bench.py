@@ -18,6 +18,10 @@ Two ways to drive the controller:
 
 * ``"closed_loop"`` (BRUCE, which ships an MJCF; needs the ``[sim]`` extra): the MuJoCo plant at 1 kHz,
   standing for 0.5 s, then walking at 0.2 m/s; this also gives the simulation's real-time factor.
+* ``"replay"`` (robots with an MJCF): the closed loop's inputs recorded first (untimed, by a second
+  controller), then replayed to the timed controller with nothing in between: the controller alone, as in a
+  process of its own on a robot, without MuJoCo's step evicting its caches between ticks. Its torques are
+  those of the closed loop (same code, same inputs).
 * ``"synthetic"`` (Talos, G1, or any robot without an MJCF): the stand configuration plus small seeded noise
   every tick, both feet in contact and the controller standing for the first fifth of the ticks, then
   walking with the contacts the gait expects (the stance foot's points down, the swing foot's up until its
@@ -47,7 +51,7 @@ LOGGER = logging.getLogger(__name__)
 PAPER_TICK_S = 0.002
 #: Stage keys of the JSON result (DESIGN.md), in table order.
 STAGES = ("model", "observer", "planner", "wbc_build", "qp_solve", "total")
-DRIVES = ("auto", "closed_loop", "synthetic")
+DRIVES = ("auto", "closed_loop", "replay", "synthetic")
 
 __all__ = ["DRIVES", "PAPER_TICK_S", "STAGES", "format_table", "machine_info", "run_bench"]
 
@@ -155,6 +159,31 @@ def _gait_contacts(ctl, robot, t: float) -> np.ndarray:
     return contacts
 
 
+def _closed_loop(model, ctl, n_ticks: int, on_tick=None, record: list | None = None) -> None:
+    """BRUCE-style closed loop in MuJoCo: stand 0.5 s, then walk, the command ramped to 0.2 m/s over 1 s.
+
+    ``on_tick(k, info)`` after each tick; ``record`` collects ``(t, q, v, contacts, command)`` (copies).
+    """
+    from .sim.plant import MujocoPlant
+
+    plant = MujocoPlant(model)
+    plant.reset(model.stand_configuration())
+    n_sub = max(1, int(round(ctl.config.dt / plant.model.opt.timestep)))
+    for k in range(n_ticks):
+        t = plant.time
+        q, v = plant.state()
+        contacts = plant.contacts()
+        if t >= 0.5 and not ctl.gait.walking:
+            ctl.start_walking(t)
+        cmd = (0.2 * min(1.0, max(0.0, t - 0.5)), 0.0, 0.0)
+        if record is not None:
+            record.append((t, q.copy(), v.copy(), contacts.copy(), cmd))
+        tau, _, _, info = ctl.step(t, q, v, contacts, cmd)
+        plant.step(tau, n_sub)
+        if on_tick is not None:
+            on_tick(k, info)
+
+
 def run_bench(
     robot: str = "bruce",
     solver: str = "daqp",
@@ -173,7 +202,8 @@ def run_bench(
         solver: qpsolvers backend of both the WBC and the planner QP.
         ticks: timed ticks (after ``warmup`` untimed ones).
         mode: controller mode (``"proposed"``: stance and swing observer, the paper's framework).
-        drive: ``"closed_loop"`` (MuJoCo plant, robots with an MJCF), ``"synthetic"`` (noisy stand states,
+        drive: ``"closed_loop"`` (MuJoCo plant, robots with an MJCF), ``"replay"`` (the closed loop's inputs,
+            recorded first, then replayed to the timed controller), ``"synthetic"`` (noisy stand states,
             contacts from the gait) or ``"auto"`` (closed loop when possible).
         seed: seed of the synthetic states.
         warmup: untimed ticks first (first-call allocations, DAQP workspace set-up).
@@ -206,8 +236,8 @@ def run_bench(
     ctl = _controller(model, solver, mode)
     if drive == "auto":
         drive = "closed_loop" if _has_plant(model) else "synthetic"
-    if drive == "closed_loop" and not _has_plant(model):
-        raise InputError(f"drive='closed_loop' needs an MJCF and mujoco; robot {robot!r} has none")
+    if drive in ("closed_loop", "replay") and not _has_plant(model):
+        raise InputError(f"drive={drive!r} needs an MJCF and mujoco; robot {robot!r} has none")
     keys = ("model", "planner", "observer", "wbc_total", "qp_solve", "total")
     n_all = warmup + ticks
     rec = {k: np.empty(n_all) for k in keys}
@@ -215,27 +245,30 @@ def run_bench(
     dt = ctl.config.dt
     t_wall = time.perf_counter()
     if drive == "closed_loop":
-        from .sim.plant import MujocoPlant
-
-        plant = MujocoPlant(model)
-        plant.reset(model.stand_configuration())
-        n_sub = max(1, int(round(dt / plant.model.opt.timestep)))
         t_wall = time.perf_counter()
-        for k in range(n_all):
-            t = plant.time
-            q, v = plant.state()
-            if t >= 0.5 and not ctl.gait.walking:
-                ctl.start_walking(t)
-            cmd = (0.2 * min(1.0, max(0.0, t - 0.5)), 0.0, 0.0)
-            tau, _, _, info = ctl.step(t, q, v, plant.contacts(), cmd)
-            plant.step(tau, n_sub)
+
+        def on_tick(k, info):
+            nonlocal t_wall
             walking[k] = ctl.gait.walking
             for key in keys:
                 rec[key][k] = info["timing"][key]
             if k == warmup - 1:
                 t_wall = time.perf_counter()
+
+        _closed_loop(model, ctl, n_all, on_tick)
         wall = time.perf_counter() - t_wall
         rtf = ticks * dt / wall
+    elif drive == "replay":
+        inputs = []
+        _closed_loop(model, _controller(model, solver, mode), n_all, None, inputs)
+        for k, (t, q, v, contacts, cmd) in enumerate(inputs):
+            if t >= 0.5 and not ctl.gait.walking:
+                ctl.start_walking(t)
+            _, _, _, info = ctl.step(t, q, v, contacts, cmd)
+            walking[k] = ctl.gait.walking
+            for key in keys:
+                rec[key][k] = info["timing"][key]
+        rtf = float(dt / np.median(rec["total"][warmup:]))
     else:
         rng = np.random.default_rng(seed)
         q0 = model.stand_configuration()

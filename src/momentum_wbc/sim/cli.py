@@ -272,6 +272,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", default="bruce", help="robot name (default: bruce)")
     p.add_argument("--solver", default="daqp", help="QP backend (default: daqp)")
     p.add_argument("--ticks", type=positive_int, default=2000, metavar="N", help="ticks to time (default: 2000)")
+    p.add_argument(
+        "--drive",
+        default="auto",
+        choices=("auto", "closed_loop", "replay", "synthetic"),
+        help="closed_loop: MuJoCo between ticks; replay: the closed loop's inputs replayed to the controller "
+        "alone; synthetic: noisy stand states (robots without an MJCF); auto (default): closed loop if possible",
+    )
     p.add_argument("--out", metavar="FILE", help="write the JSON result here")
     p.set_defaults(func=cmd_bench)
     return parser
@@ -551,7 +558,10 @@ def bench_table(result: dict) -> str:
         [stage, _fmt(1e6 * t["median_s"], ".1f"), _fmt(1e6 * t["p99_s"], ".1f")]
         for stage, t in result["stages"].items()
     ]
-    head = f"robot {result.get('robot')}, solver {result.get('solver')}, {result.get('ticks')} ticks"
+    head = (
+        f"robot {result.get('robot')}, solver {result.get('solver')}, {result.get('ticks')} ticks, "
+        f"{result.get('drive')} drive"
+    )
     return head + "\n" + format_table(["stage", "median [us]", "p99 [us]"], rows)
 
 
@@ -560,7 +570,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if importlib.util.find_spec("momentum_wbc.bench") is None:
         raise NotAvailable("bench not available yet (momentum_wbc.bench does not exist)")
     bench = importlib.import_module("momentum_wbc.bench")
-    result = bench.run_bench(args.robot, args.solver, args.ticks)
+    result = bench.run_bench(args.robot, args.solver, args.ticks, drive=args.drive)
     try:
         print(bench_table(result))
     except (KeyError, TypeError, AttributeError):
