@@ -55,6 +55,7 @@ def load_revision(rev: str, tmp: Path):
         ).stdout
         src = re.sub(r"^from \.\.(\w+)", r"from momentum_wbc.\1", src, flags=re.M)
         src = re.sub(r"^from \.(\w+)", rf"from momentum_wbc.{pkg}.\1", src, flags=re.M)
+        src = re.sub(r"^from \. import", rf"from momentum_wbc.{pkg} import", src, flags=re.M)
         path = tmp / f"{name}.py"
         path.write_text(src)
         spec = importlib.util.spec_from_file_location(name, path)

@@ -580,3 +580,15 @@ def joint_command(q, v, nu_dot, tau_ff, dt, kp, kd, tau_max, G, h_tol, q_des, qd
         if not np.isfinite(tau_raw[j]):
             return False
     return clip_in_polytope(tau_raw, tau_max, G, h_tol, tau)
+
+
+@njit
+def expand_and_feedforward(
+    f, Y, x0, z, Z, M_c, h_c, Jc, tau_ext, damping, v, decoupled, zeta, tau
+):  # pragma: no cover - compiled
+    """:func:`expand` (``zeta = [nu_dot, f]``) then :func:`feedforward_torque` (eq 40) into ``tau``, one call."""
+    expand(f, Y, x0, z, Z, zeta)
+    nv = x0.shape[0]
+    n_p = Jc.shape[0]
+    forces = zeta[nv:].reshape((n_p, 3))
+    feedforward_torque(M_c, h_c, Jc, zeta[:nv], forces, tau_ext, damping, v, decoupled, tau)

@@ -344,7 +344,24 @@ class WeightedWBC:
                 stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing
             )
             done = False
-        result = self._solve_condensed(done) if condensed else qp.solve()
+        if condensed and done:
+            # The compiled common case: solve the condensed QP, then recover [nu_dot, f] and eq 40 in one call.
+            res = self.reduced_qp.solve()
+            if res.found and res.x is not None:
+                robot = self.robot
+                zeta, tau_ff = np.empty(self.n), np.empty(self.nj)
+                _k.expand_and_feedforward(
+                    res.x, self._Y, self._x0, self._z, self._Z, robot.M_c, robot.h_c, robot.point_jac_c, t_ext,
+                    robot.damping, robot.v, cfg.decoupled_dynamics, zeta, tau_ff,
+                )  # fmt: skip
+                self._prev_solution = zeta.copy()
+                return WBCSolution(
+                    zeta[:nv], zeta[i_f:].reshape(n_p, 3), tau_ff, True, False, res.status, res.solve_time_s, w_des,
+                    swing_acc_des, compensation,
+                )  # fmt: skip
+            result = res
+        else:
+            result = self._solve_condensed(done) if condensed else qp.solve()
         used_fallback = False
         if result.found and result.x is not None:
             zeta = result.x
