@@ -90,3 +90,35 @@ def test_daqp_partial_updates_match_cold_solves():
         assert a.found and b.found, (step, name)
         np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-9, err_msg=f"step {step}, changed {name}")
     assert warm._daqp_model is not None
+
+
+def test_warm_daqp_failure_then_recovery():
+    """feasible (warm) -> infeasible (the fast warm path gives up, the general path reports) -> feasible again."""
+    rng = np.random.default_rng(9)
+    fast, ref = _pair()
+    _fill((fast, ref), rng)
+    x0 = 0.1 * rng.standard_normal(6)  # a feasible point: inside the bounds, on the equalities, inside G x <= h
+    for qp in (fast, ref):
+        qp.lb[:], qp.ub[:] = -1.0, 1.0
+        qp.b[:] = qp.A @ x0
+        qp.h[:] = qp.G @ x0 + 0.5
+    assert fast.solve().found and fast.solve().found  # the second solve takes the warm path
+    good = ref.solve()
+    G0, h0 = fast.G.copy(), fast.h.copy()
+    for qp in (fast, ref):  # x_0 <= -1 and x_0 >= 1
+        qp.G[0] = 0.0
+        qp.G[0, 0] = 1.0
+        qp.h[0] = -1.0
+        qp.G[1] = 0.0
+        qp.G[1, 0] = -1.0
+        qp.h[1] = -1.0
+    bad = fast.solve()
+    assert not bad.found and bad.used_fallback and np.all(np.isfinite(bad.x))
+    assert fast.n_failures == 1
+    for qp in (fast, ref):
+        qp.G[...] = G0
+        qp.h[...] = h0
+    again, again_ref = fast.solve(), ref.solve()
+    assert again.found and again_ref.found
+    np.testing.assert_allclose(again.x, again_ref.x, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(again.x, good.x, rtol=1e-9, atol=1e-9)
