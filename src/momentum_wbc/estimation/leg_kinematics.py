@@ -48,6 +48,51 @@ class LegKinematics:
         self.point_pos = np.zeros((self.n_points, 3))
         self.point_vel = np.zeros((self.n_points, 3))
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        # compiled estimator path (estimation/_kernels.py): each point's parent joint (index into the tuples of
+        # views of data.oMi / data.v below) and its translation in that joint
+        parents = [self.model.frames[fid].parentJoint for fid in self.frame_ids]
+        self._joint_ids = sorted(set(parents))
+        self.point_parent = np.array([self._joint_ids.index(j) for j in parents], dtype=np.int64)
+        self.point_offset = np.array([self.model.frames[fid].placement.translation for fid in self.frame_ids])
+        self.point_foot = np.zeros(self.n_points, dtype=np.int64)
+        for foot, idx in enumerate(self.foot_point_index):
+            self.point_foot[idx] = foot
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Views of the parent joints' ``oMi`` rotation, translation and local twist in ``self.data``."""
+        data = self.data
+        self.joint_views = (
+            tuple(data.oMi[j].rotation for j in self._joint_ids),
+            tuple(data.oMi[j].translation for j in self._joint_ids),
+            tuple(data.v[j].vector for j in self._joint_ids),
+        )
+
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy state without the views into ``self.data`` (copies would detach them)."""
+        state = self.__dict__.copy()
+        state.pop("joint_views", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore the state and bind the views to the restored ``self.data``."""
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def forward_joints(self, joint_pos: np.ndarray, joint_vel: np.ndarray) -> None:
+        """Pinocchio forward kinematics with the base at rest at the origin (compiled estimator path).
+
+        Updates the joint quantities behind :attr:`joint_views` only; the points (with the base rate
+        ``omega x r_i`` of :meth:`compute`) are computed by ``estimation._kernels.estimator_update``.
+
+        Args:
+            joint_pos: joint angles (nj), finite float64 (checked by the caller).
+            joint_vel: joint rates (nj), finite float64.
+        """
+        self._q[7:] = joint_pos
+        self._v[3:6] = 0.0
+        self._v[6:] = joint_vel
+        pin.forwardKinematics(self.model, self.data, self._q, self._v)
 
     def compute(self, joint_pos, joint_vel, omega) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities of the contact points relative to the base (module docstring).

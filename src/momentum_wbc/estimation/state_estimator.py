@@ -31,8 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._jit import use_jit
 from .._validation import as_vector, check_positive
 from ..exceptions import InputError
+from . import _kernels as _k
 from .base_kf import N_FEET, BaseKalmanFilter, BaseKalmanFilterConfig
 from .leg_kinematics import LegKinematics
 from .orientation import OrientationFilter, OrientationFilterConfig
@@ -131,6 +133,9 @@ class StateEstimator:
         kinematics: a :class:`LegKinematics` (or any object with its ``compute``, ``n_points``,
             ``foot_point_index`` and ``nj``).
         config: :class:`StateEstimatorConfig` (defaults if None).
+        jit: use the compiled kernel (``estimation/_kernels.py``) for :meth:`update`; None: when Numba is
+            available (:func:`momentum_wbc._jit.use_jit`). It needs a :class:`LegKinematics`; with another
+            kinematics object the NumPy path is used.
 
     Attributes:
         orientation: the :class:`OrientationFilter`.
@@ -140,7 +145,7 @@ class StateEstimator:
         last_update_s: wall time of the last :meth:`update` [s].
     """
 
-    def __init__(self, kinematics: LegKinematics, config: StateEstimatorConfig | None = None):
+    def __init__(self, kinematics: LegKinematics, config: StateEstimatorConfig | None = None, jit: bool | None = None):
         self.config = config or StateEstimatorConfig()
         self.kinematics = kinematics
         self.orientation = OrientationFilter(self.config.orientation)
@@ -169,6 +174,30 @@ class StateEstimator:
         self._bias_anchored = False
         self._W = np.zeros((N_FEET, self.n_points))
         self._pattern: tuple = (None, None)
+        self._jit = use_jit(jit) and isinstance(kinematics, LegKinematics)
+        # compiled path: private state buffer, constants, flags, innovation and weight buffers, gait stand-in
+        self._ks = np.zeros(_k.S_SIZE)
+        self._ks[_k.S_PATTERN : _k.S_PATTERN + N_FEET] = -1.0
+        self._kc = np.zeros(_k.C_SIZE)
+        self._kflags = np.zeros(5, dtype=np.int64)
+        self._kinnov = np.zeros(4 * 3 * N_FEET)
+        self._kW = np.zeros((N_FEET, self.n_points))
+        self._kW_prev = np.zeros((N_FEET, self.n_points))
+        self._all_stance = np.ones(N_FEET, dtype=bool)
+        self._load_constants()
+
+    def _load_constants(self) -> None:
+        """The configuration as the compiled kernel's constants (``_kernels.C_*``)."""
+        cfg, c = self.config, self._kc
+        o, kf = cfg.orientation, cfg.kf
+        c[_k.C_DT], c[_k.C_KP], c[_k.C_KI], c[_k.C_GATE], c[_k.C_GO] = cfg.dt, o.kp, o.ki, o.accel_gate, o.gravity
+        c[_k.C_MAXB], c[_k.C_CALKP], c[_k.C_GKF] = o.max_bias, cfg.calibration_kp, kf.gravity
+        c[_k.C_QA], c[_k.C_QB], c[_k.C_QC] = kf.accel_noise**2, kf.bias_noise**2, kf.contact_noise**2
+        c[_k.C_VARP], c[_k.C_VARV] = kf.kinematics_position_noise**2, kf.kinematics_velocity_noise**2
+        c[_k.C_VGATE] = -1.0 if kf.velocity_gate is None else kf.velocity_gate
+        c[_k.C_DEBOUNCE], c[_k.C_SETTLE], c[_k.C_MINSW] = cfg.contact_debounce, cfg.calibration_settle, cfg.min_switches
+        c[_k.C_USESW], c[_k.C_USEGAIT], c[_k.C_AIDED] = cfg.use_switches, cfg.use_gait, cfg.aided_gravity
+        c[_k.C_ACAL], c[_k.C_ACALVAR] = cfg.accel_calibration, cfg.accel_calibration_std**2
 
     def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
         """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
@@ -199,6 +228,17 @@ class StateEstimator:
         self.q[:] = q
         self.q[3:7] = self.orientation.quat
         self.v[:] = v
+        # the compiled path's copy of the private state (S_ELAPSED is not reset, as _calib_elapsed)
+        ks = self._ks
+        ks[_k.S_VPREV : _k.S_VPREV + 3] = self.kf.velocity
+        ks[_k.S_CSUM : _k.S_CASUM + 3] = 0.0
+        ks[_k.S_CV0 : _k.S_CV0 + 3] = self.kf.velocity
+        ks[_k.S_LEFT] = self._calib_left
+        ks[_k.S_N] = 0.0
+        ks[_k.S_ANCHORED] = float(self._bias_anchored)
+        ks[_k.S_PRESSED : _k.S_PRESSED + N_FEET] = 0.0
+        ks[_k.S_PATTERN : _k.S_PATTERN + N_FEET] = -1.0
+        self._load_constants()
 
     def update(self, reading: SensorReading, stance=None) -> tuple[np.ndarray, np.ndarray]:
         """One estimator tick (module docstring, steps 1-5).
@@ -231,6 +271,8 @@ class StateEstimator:
             if stance.shape != (N_FEET,):
                 raise InputError(f"stance has shape {stance.shape} but should be (2,)")
         imu = reading.imu
+        if self._jit:
+            return self._update_jit(imu, enc, switches, stance if cfg.use_gait else self._all_stance, t0)
         dt = cfg.dt
 
         calibrating = self._calib_left > 0
@@ -298,6 +340,29 @@ class StateEstimator:
         v[6:] = enc.velocity
         self.last_update_s = time.perf_counter() - t0
         return q.copy(), v.copy()
+
+    def _update_jit(self, imu, enc, switches, stance, t0: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update` on the compiled path (checked inputs): Pinocchio's FK, then one kernel."""
+        kin, o, kf = self.kinematics, self.orientation, self.kf
+        kin.forward_joints(enc.position, enc.velocity)
+        jR, jt, jv = kin.joint_views
+        flags = self._kflags
+        status = _k.estimator_update(
+            imu.gyro, imu.accel, enc.position, enc.velocity, switches, stance, jR, jt, jv, kin.point_parent,
+            kin.point_offset, kin.point_foot, o.quat, o.R, o.gyro_bias, o.omega, kf.x, kf.P, kf.in_contact,
+            self.contact, self.q, self.v, kin.point_pos, kin.point_vel, self._kW, self._kW_prev, self._ks,
+            self._kc, flags, self._kinnov,
+        )  # fmt: skip
+        if status != 0:
+            raise InputError(f"the innovation covariance is not positive definite (Cholesky pivot {status})")
+        o.corrected = bool(flags[_k.F_CORRECTED])
+        kf.velocity_rejected = (bool(flags[_k.F_VREJ0]), bool(flags[_k.F_VREJ1]))
+        if flags[_k.F_M] >= 0:
+            kf.last_innovation = self._kinnov[: flags[_k.F_M]].copy()
+        if flags[_k.F_CALIB_DONE]:
+            self._bias_anchored = bool(self._ks[_k.S_ANCHORED])
+        self.last_update_s = time.perf_counter() - t0
+        return self.q.copy(), self.v.copy()
 
     def _finish_calibration(self) -> None:
         """End of the still window (its used part of length ``T``): set the IMU biases.
