@@ -343,6 +343,18 @@ class QPSolver:
         self.last_result = result
         return result
 
+    def _daqp_update(self, model, changed: int) -> int:
+        """``model.update`` with the blocks flagged in ``changed`` (bits 1 H, 2 f, 4 A, 8 bounds); 1 if none."""
+        if not changed:
+            return 1
+        return model.update(
+            H=self._P if changed & 1 else None,
+            f=self._q if changed & 2 else None,
+            A=self._C if changed & 4 else None,
+            bupper=self._bu if changed & 8 else None,
+            blower=self._bl if changed & 8 else None,
+        )
+
     def _solve_daqp_warm(self, changed: int) -> QPResult | None:
         """The common case of :meth:`solve` in one place: a warm DAQP workspace handed the changed blocks.
 
@@ -352,16 +364,8 @@ class QPSolver:
         model = self._daqp_model
         t_start = time.perf_counter()
         try:
-            if changed:
-                flag = model.update(
-                    H=self._P if changed & 1 else None,
-                    f=self._q if changed & 2 else None,
-                    A=self._C if changed & 4 else None,
-                    bupper=self._bu if changed & 8 else None,
-                    blower=self._bl if changed & 8 else None,
-                )
-                if flag < 0:
-                    return None
+            if self._daqp_update(model, changed) < 0:
+                return None
             x, _, exitflag, info = model.solve()
         except Exception:  # noqa: BLE001 (the general path reports it)
             return None
@@ -431,16 +435,7 @@ class QPSolver:
             # would otherwise redo every tick.
             if changed is None:
                 changed = _qk.changed_blocks(self._data, self._bnd, self._last_data, self._last_bnd, self.n)
-            if changed:
-                flag = model.update(
-                    H=self._P if changed & 1 else None,
-                    f=self._q if changed & 2 else None,
-                    A=self._C if changed & 4 else None,
-                    bupper=self._bu if changed & 8 else None,
-                    blower=self._bl if changed & 8 else None,
-                )
-            else:
-                flag = 1
+            flag = self._daqp_update(model, changed)
         else:
             flag = model.update(H=self._P, f=self._q, A=self._C, bupper=self._bu, blower=self._bl)
         if flag < 0:

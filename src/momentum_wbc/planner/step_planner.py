@@ -399,17 +399,24 @@ class DCMStepPlanner:
         h_eta[0] = eta_hi
         h_eta[1] = -eta_lo
         res = qp.solve()
-        frame = (p0x, p0y, yaw, stance_side, cmd)
-        if res.found:
-            x = res.x
-            self._last_frame = frame
-        elif res.x is not None and self._last_frame == frame:
-            x = res.x
-        else:
-            x = self._nominal_x.copy()
-            i_eta = self._i_eta
-            x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
+        x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         return self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
+
+    def _solution_or_fallback(self, res, frame: tuple, eta_lo: float, eta_hi: float) -> np.ndarray:
+        """The QP's solution, or on failure a fallback plan.
+
+        The fallback is the previous solution of the same step and frame, else the nominal gait with ``eta``
+        clipped to its bounds.
+        """
+        if res.found:
+            self._last_frame = frame
+            return res.x
+        if res.x is not None and self._last_frame == frame:
+            return res.x
+        x = self._nominal_x.copy()
+        i_eta = self._i_eta
+        x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
+        return x
 
     def _plan_compiled(self, xi_x, xi_y, p0x, p0y, yaw, stance_side, t0, cmd) -> StepPlan:
         """:meth:`_plan_checked` with the kernels ``plan_inputs`` and ``plan_output`` (same contract)."""
@@ -420,16 +427,7 @@ class DCMStepPlanner:
             self._A, self._h, self._i_eta, xi_x, xi_y, p0x, p0y, yaw, t0, self._consts
         )
         res = self.qp.solve()
-        frame = (p0x, p0y, yaw, stance_side, cmd)
-        if res.found:
-            x = res.x
-            self._last_frame = frame
-        elif res.x is not None and self._last_frame == frame:
-            x = res.x
-        else:
-            x = self._nominal_x.copy()
-            i_eta = self._i_eta
-            x[i_eta] = min(max(x[i_eta], eta_lo), eta_hi)
+        x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         arr, eta, T = _kernels.plan_output(x, b0x, b0y, p0x, p0y, c, s, yaw, self._rel_yaws, self.omega)
         n_s = self.horizon
         n2 = 2 * n_s
