@@ -310,7 +310,8 @@ def test_com_wrench_observer_equals_numpy(bruce, order):
 @pytest.mark.parametrize("mode", ["proposed", "com"])
 def test_compiled_observer_equals_numpy_in_closed_loop(mode):
     """Walking with a push on the swing foot: every tick, the reference observer gets the same inputs."""
-    from momentum_wbc.sim.plant import MujocoPlant
+    pytest.importorskip("mujoco")
+    from closed_loop import walk_with_swing_push
 
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode=mode)
@@ -345,20 +346,7 @@ def test_compiled_observer_equals_numpy_in_closed_loop(mode):
             return a
 
         fast.update_from_model = update
-    plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
-    for _ in range(1000):
-        t = plant.time
-        q, v = plant.state()
-        if t >= 0.3 and not ctl.gait.walking:
-            ctl.start_walking(t)
-        if ctl.gait.walking and ctl.gait.stance_side == "left" and t < 1.5:
-            plant.set_push(plant.foot_body_ids[0], np.array([3.0, 1.0, 0.0]))  # on the right (swing) foot
-        else:
-            plant.clear_push()
-        cmd = (0.2 * min(1.0, max(0.0, t - 0.3)), 0.0, 0.0)
-        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
-        plant.step(tau, 2)
+    walk_with_swing_push(ctl, 1000, push_until=1.5)
     assert worst["n"] >= 990
     if mode == "proposed":
         assert worst["swing"] > 200  # single-support ticks were compared

@@ -244,7 +244,9 @@ def test_swing_equals_python_floats(seed):
 def test_closed_loop_walk_with_pushes_equals_numpy():
     import momentum_wbc
     from momentum_wbc.controller import BipedController
-    from momentum_wbc.sim.plant import MujocoPlant
+
+    pytest.importorskip("mujoco")
+    from closed_loop import walk_with_swing_push
 
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot)
@@ -280,21 +282,6 @@ def test_closed_loop_walk_with_pushes_equals_numpy():
 
     ctl.planner._plan_checked = mirrored_plan
     swing.start, swing._replan, swing._eval = mirrored_start, mirrored_replan, mirrored_eval
-    plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
-    for _ in range(1400):
-        t = plant.time
-        q, v = plant.state()
-        if t >= 0.3 and not ctl.gait.walking:
-            ctl.start_walking(t)
-        if 1.2 <= t < 1.3:
-            plant.set_push(plant.base_body_id, np.array([0.0, 15.0, 0.0]))  # a lateral push on the base
-        elif ctl.gait.walking and ctl.gait.stance_side == "left" and t < 2.0:
-            plant.set_push(plant.foot_body_ids[0], np.array([3.0, 1.0, 0.0]))  # on the right (swing) foot
-        else:
-            plant.clear_push()
-        cmd = (0.2 * min(1.0, max(0.0, t - 0.3)), 0.0, 0.0)
-        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
-        plant.step(tau, 2)
+    walk_with_swing_push(ctl, 1400, push_until=2.0, base_push=(1.2, 1.3, (0.0, 15.0, 0.0)))  # lateral base push
     assert worst["n_plan"] > 800 and worst["n_replan"] > 800 and worst["sides"] == {"right", "left"}, worst
     assert worst["plan"] < 1e-12 and worst["swing"] < 1e-11, worst

@@ -62,26 +62,14 @@ def _mirror(ctl, ref, push=None):
 
 @pytest.mark.parametrize("mode", ["proposed", "com", "standard"])
 def test_compiled_build_equals_numpy_in_closed_loop(mode):
-    from momentum_wbc.sim.plant import MujocoPlant
+    pytest.importorskip("mujoco")
+    from closed_loop import walk_with_swing_push
 
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode=mode)
     ref = WeightedWBC(robot, ctl.config.wbc, jit=False)
     worst = _mirror(ctl, ref)
-    plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
-    for _ in range(1400):
-        t = plant.time
-        q, v = plant.state()
-        if t >= 0.3 and not ctl.gait.walking:
-            ctl.start_walking(t)
-        if ctl.gait.walking and ctl.gait.stance_side == "left" and t < 2.0:
-            plant.set_push(plant.foot_body_ids[0], np.array([3.0, 1.0, 0.0]))  # on the right (swing) foot
-        else:
-            plant.clear_push()
-        cmd = (0.2 * min(1.0, max(0.0, t - 0.3)), 0.0, 0.0)
-        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
-        plant.step(tau, 2)
+    walk_with_swing_push(ctl, 1400, push_until=2.0)
     assert worst["n"] == 1400
     assert worst["swing"] > 200, worst  # swing phases were exercised
     if mode == "proposed":
