@@ -240,18 +240,16 @@ def main() -> None:
         out["results"].append(res)
         print(format_table(res), flush=True)
         print()
+    ab_runs = []
     if args.baseline:
-        out["ab"] = []
-        for name in args.robots.split(","):
-            res = ab_compare(name, args.baseline, args.ab_ticks)
-            out["ab"].append(res)
-            print(ab_table(res), flush=True)
-            print()
+        ab_runs.append(("ab", lambda name: ab_compare(name, args.baseline, args.ab_ticks)))
     if args.ab_numpy:
-        out["ab_numpy"] = []
+        ab_runs.append(("ab_numpy", lambda name: ab_numpy(name, args.ab_ticks)))
+    for key, run in ab_runs:
+        out[key] = []
         for name in args.robots.split(","):
-            res = ab_numpy(name, args.ab_ticks)
-            out["ab_numpy"].append(res)
+            res = run(name)
+            out[key].append(res)
             print(ab_table(res), flush=True)
             print()
     if args.planner:

@@ -429,23 +429,7 @@ class DCMStepPlanner:
         res = self.qp.solve()
         x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         arr, eta, T = _kernels.plan_output(x, b0x, b0y, p0x, p0y, c, s, yaw, self._rel_yaws, self.omega)
-        n_s = self.horizon
-        n2 = 2 * n_s
-        return StepPlan(
-            arr[:n2].reshape(n_s, 2),
-            arr[n2 : 2 * n2].reshape(n_s, 2),
-            arr[2 * n2 : 2 * n2 + n_s],
-            self._sides,
-            T,
-            eta,
-            T - t0,
-            arr[2 * n2 + n_s :],
-            res.found,
-            res.status,
-            res.solve_time_s,
-            res.iterations,
-            self._nominal,
-        )
+        return self._step_plan(arr, eta, T, t0, res)
 
     def _output(self, x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res) -> StepPlan:
         n_s = self.horizon
@@ -470,7 +454,11 @@ class DCMStepPlanner:
         ex, ey = b0x * eta, b0y * eta
         app(p0x + c * ex - s * ey)
         app(p0y + s * ex + c * ey)
-        arr = np.array(out)
+        return self._step_plan(np.array(out), eta, T, t0, res)
+
+    def _step_plan(self, arr: np.ndarray, eta: float, T: float, t0: float, res) -> StepPlan:
+        """The :class:`StepPlan` from one array ``[footholds, offsets, yaws, dcm_end]`` (both paths)."""
+        n_s = self.horizon
         n2 = 2 * n_s
         return StepPlan(
             arr[:n2].reshape(n_s, 2),
