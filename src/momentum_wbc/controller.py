@@ -127,6 +127,8 @@ class ControllerConfig:
             velocity bias it removes (0.1 m/s stepping in place with the drift shift, 0.25 m/s without) is
             paid for by a standing position error (0.21 m, 0.47 m in 10 s); the integral removes it. Not in
             the paper; 0 disables it.
+        path_proportional_gain: proportional gain on the same position error [1/s], applied to the planner's
+            command at every re-plan (heading frame, within ``velocity_correction_limit``). 0 disables it.
         path_window: path errors larger than this are not integrated [m] (a push being recovered).
         velocity_integral_window: steps whose mean velocity differs from the command by more than this are
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
@@ -160,6 +162,22 @@ class ControllerConfig:
             foot's ground and the swing foot's own lift-off ground, the two heights the robot knows, so that a
             step down from a board lands on time and a step up ends early by contact; ``"stance"``: the
             stance foot's ground (before issue #13), which makes every step down from a board late.
+        force_feedforward: lean into the estimated external force (not in the paper; issue #12's lever). A
+            constant horizontal force ``f`` on the CoM turns eq 20 into ``xi_dot = omega (xi - (p - d))`` with
+            ``d = f / (m omega^2)`` (8.4 cm for 10 N on BRUCE), so the planner is given ``xi + u_f`` with
+            ``u_f = d - a``: ``a`` is the part of ``d`` the WBC already pays for by moving the CoP inside the
+            stance foot, ``f_c / (m omega^2)`` of the force ``f_c`` the CoM task compensates, clipped to the
+            foot's contact-point extent less ``force_feedforward_margin`` (a line foot: along its length
+            only). ``f`` is the CoM-wrench observer's force (``com_observer``): mode ``"com"`` has it; mode
+            ``"proposed"`` runs it alongside the leg observer for the planner only (the paper's leg observer
+            cannot see a force on the base: under a 10 N torso push its estimate stays within 1-4 N,
+            docs/walking_diagnosis.md), its CoM task keeps the leg observer's stance estimate. Mode
+            ``"standard"`` has no estimate and no feed-forward. The DCM-drift estimate (``drift``) then learns
+            only what ``u_f`` does not explain. A point-foot LIPM stepping within the planner's bounds and the
+            1.2 m/s swing reach survives 10 N forward for 0.7 s at 0 of 6 onsets without it and 6 of 6 with
+            it and a 4 cm CoP range (benchmarks/lipm_push_edge.py).
+        force_feedforward_margin: margin inside the foot's contact points for the CoP part ``a`` [m].
+        force_feedforward_limit: bound on each heading-frame component of ``u_f`` [m] (0.15 m: 18 N on BRUCE).
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
@@ -182,11 +200,15 @@ class ControllerConfig:
     velocity_correction_limit: float = 0.3
     path_integral_gain: float = 0.3
     path_window: float = 0.15
+    path_proportional_gain: float = 0.0
     compensate_stance: bool = True
     stance_compensation_source: str = "leg"
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
     stance_from_switches: bool = False
+    force_feedforward: bool = True
+    force_feedforward_margin: float = 0.01
+    force_feedforward_limit: float = 0.15
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -240,12 +262,17 @@ class BipedController:
         if mode == "proposed":
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
             self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg, jit=jit)
-            if cfg.stance_compensation_source == "com_wrench":
+            if cfg.stance_compensation_source == "com_wrench" or cfg.force_feedforward:
                 self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer, jit=jit)
-            elif cfg.stance_compensation_bandwidth > 0:
+            if cfg.stance_compensation_source != "com_wrench" and cfg.stance_compensation_bandwidth > 0:
                 self._stance_filter = FirstOrderLowPass(cfg.stance_compensation_bandwidth, cfg.dt, robot.nv)
         elif mode == "com":
             self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer, jit=jit)
+        #: the planner's force feed-forward ``u_f`` (world x, y) [m] (``config.force_feedforward``)
+        self.force_shift = (0.0, 0.0)
+        self._f_plan: tuple[float, float] | None = None  # the CoM-wrench observer's force (world x, y) [N]
+        self._f_comp = (0.0, 0.0)  # the force the CoM task compensates (world x, y) [N]
+        self._ff_k = 1.0 / (robot.mass * self.omega**2)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
@@ -267,6 +294,9 @@ class BipedController:
         self._foot_center_offset = np.mean([robot.config.contact_points[k].offset for k in idx0], axis=0)
         self._stance_masks = [robot.point_foot == foot for foot in range(len(FEET))]
         self._foot_points = [tuple(int(i) for i in idx) for idx in robot.foot_point_index]
+        rel = self._foot_offsets[0] - self._foot_offsets[0].mean(axis=0)
+        m = self.config.force_feedforward_margin
+        self._cop_half = (max(0.0, float(np.ptp(rel[:, 0])) / 2 - m), max(0.0, float(np.ptp(rel[:, 1])) / 2 - m))
         self._foot_offset_tuples = [tuple(tuple(float(x) for x in o) for o in offs) for offs in self._foot_offsets]
         self._foot_center_tuple = tuple(float(x) for x in self._foot_center_offset)
         self._zero3 = np.zeros(3)
@@ -488,13 +518,23 @@ class BipedController:
         xi_x = float(com[0]) + float(vcom[0]) / self.omega
         xi_y = float(com[1]) + float(vcom[1]) / self.omega
         anchor = g.stance_anchor
-        ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]), float(anchor[1]))
+        fx, fy = self._force_feedforward()
+        # the drift estimate learns what the feed-forward does not explain: the residual about p - u_f
+        ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]) - fx, float(anchor[1]) - fy)
+        ux, uy = ux + fx, uy + fy
         tp = time.perf_counter()
         if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
             # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
             # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
-            vc = self.velocity_correction
-            cmd_plan = (cmd[0] + float(vc[0]), cmd[1] + float(vc[1]), cmd[2])
+            vc0, vc1 = float(self.velocity_correction[0]), float(self.velocity_correction[1])
+            kp = cfg.path_proportional_gain
+            if kp > 0.0 and path is not None:  # P on the path error, heading frame
+                ch, sh = math.cos(hd), math.sin(hd)
+                ex, ey = float(path[0]) - float(com[0]), float(path[1]) - float(com[1])
+                lim = cfg.velocity_correction_limit
+                vc0 = min(max(vc0 + kp * (ch * ex + sh * ey), -lim), lim)
+                vc1 = min(max(vc1 + kp * (-sh * ex + ch * ey), -lim), lim)
+            cmd_plan = (cmd[0] + vc0, cmd[1] + vc1, cmd[2])
             # plan() without its input checks: every argument is a finite float built here (the state was
             # checked by robot.update, t and the command at the top of step()).
             plan = self.planner._plan_checked(
@@ -506,6 +546,24 @@ class BipedController:
             g.target = plan.footholds[0].copy()
             g.target_yaw = float(plan.yaws[0])
         return time.perf_counter() - tp
+
+    def _force_feedforward(self) -> tuple[float, float]:
+        """``config.force_feedforward``: the shift ``u_f = d - a`` of the planner's DCM (world x, y) [m]."""
+        f = self._f_plan
+        if f is None:
+            return 0.0, 0.0
+        k, lim = self._ff_k, self.config.force_feedforward_limit
+        hd = self.gait.heading
+        c, s = math.cos(hd), math.sin(hd)
+        fc = self._f_comp
+        # heading frame: the force's CoP shift d, less the CoP shift a the compensated CoM task makes in the foot
+        dx, dy = k * (c * f[0] + s * f[1]), k * (-s * f[0] + c * f[1])
+        ax, ay = k * (c * fc[0] + s * fc[1]), k * (-s * fc[0] + c * fc[1])
+        hx, hy = self._cop_half
+        ux = min(max(dx - min(max(ax, -hx), hx), -lim), lim)
+        uy = min(max(dy - min(max(ay, -hy), hy), -lim), lim)
+        self.force_shift = (c * ux - s * uy, s * ux + c * uy)
+        return self.force_shift
 
     def _swing_reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Swing stage (eq 24): re-plan the quintic to the gait's target; the swing points' references.
@@ -591,10 +649,10 @@ class BipedController:
             est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
             info = {"leg": est}
             tau_st = est.tau_ext_stance if cfg.compensate_stance else None
-            if self.com_observer is not None:  # stance_compensation_source == "com_wrench"
+            if self.com_observer is not None:  # the planner's force, or stance_compensation_source="com_wrench"
                 w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
-                info["com_wrench"] = w_hat
-                if tau_st is not None:
+                info["com_wrench" if cfg.stance_compensation_source == "com_wrench" else "planner_wrench"] = w_hat
+                if tau_st is not None and cfg.stance_compensation_source == "com_wrench":
                     tau_st = np.zeros(robot.nv)
                     tau_st[:6] = w_hat
             if tau_st is not None and self._stance_filter is not None:
@@ -656,6 +714,10 @@ class BipedController:
         _observer_sums(obs_info)  # logging, after the stage's clock
         if tau_st is not None:  # the CoM task's compensation as applied (after the filter and the hold)
             obs_info["stance_compensation"] = tau_st[:6]
+        if self.config.force_feedforward and self.com_observer is not None:  # for the next tick's planner
+            w = obs_info["com_wrench"] if "com_wrench" in obs_info else obs_info["planner_wrench"]
+            self._f_plan = (float(w[0]), float(w[1]))
+            self._f_comp = (float(tau_st[0]), float(tau_st[1])) if tau_st is not None else (0.0, 0.0)
 
         # --- WBC
         sol = self.wbc.solve(
