@@ -210,7 +210,9 @@ def test_push_vector_directions():
 
 def test_survival_counts():
     cells = [{"controller": "a", "survived": s, "push_applied": True} for s in (True, False, True)]
-    assert survival_counts(cells) == {"a": {"survived": 2, "total": 3, "push_applied": 3}}
+    assert survival_counts(cells) == {"a": {"survived": 2, "total": 3, "push_applied": 3, "errors": 0}}
+    cells.append({"controller": "a", "survived": False, "push_applied": False, "error": "ValueError: x"})
+    assert survival_counts(cells) == {"a": {"survived": 2, "total": 4, "push_applied": 3, "errors": 1}}
 
 
 def test_parallel_map_keeps_order_and_checks_jobs():

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -32,8 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InputError
+from .cellstream import CellStream
+from .executor import ExecutorConfig, run_cells
 from .io import write_json
-from .sweep import CONTROLLERS, parallel_map
+from .sweep import CONTROLLERS
 
 LOGGER = logging.getLogger(__name__)
 
@@ -297,8 +300,27 @@ def _runs(config: BatteryConfig) -> list[tuple[str, int | None]]:
     return out
 
 
-def run_battery(config: BatteryConfig, jobs: int = 2, progress: Callable | None = None) -> dict:
+STREAM_NAME = "battery.jsonl"
+
+
+def run_key(case: Case, controller: str, estimator: str, noise_seed: int | None) -> str:
+    """A run's name in the stream file, e.g. ``"torso fwd 10N @3.00s|proposed|kf|2"``."""
+    return f"{case.name}|{controller}|{estimator}|{noise_seed}"
+
+
+def run_battery(
+    config: BatteryConfig,
+    jobs: int = 2,
+    progress: Callable | None = None,
+    executor: ExecutorConfig | None = None,
+    stream: str | os.PathLike | None = None,
+    resume: bool = False,
+) -> dict:
     """Every case for every controller (and, with the estimator, every noise seed).
+
+    The runs go through :func:`~momentum_wbc.sim.executor.run_cells` on ``executor`` (default: ``jobs`` local
+    processes), each finished run appended to ``stream`` (JSONL) if given; ``resume`` reuses the finished runs
+    of an existing stream of the same battery. A run whose worker kept dying is a row with ``error``.
 
     Returns:
         ``{"robot", "estimator", "config", "cases": {case: {controller: {...}}}, "case_info": {case: {"group",
@@ -312,13 +334,22 @@ def run_battery(config: BatteryConfig, jobs: int = 2, progress: Callable | None 
     case_list = cases(config)
     runs = _runs(config)
     items = [(config, c, ctrl, est, seed) for c in case_list for ctrl in config.controllers for est, seed in runs]
-    LOGGER.info("battery: %d runs on %d processes", len(items), jobs)
+    executor = executor or ExecutorConfig(jobs=jobs)
+    LOGGER.info("battery: %d runs on %s", len(items), executor)
 
     def on_done(done: int, total: int) -> None:
         if progress is not None:
             progress(done / total, f"{done}/{total} runs")
 
-    rows = parallel_map(_job, items, jobs=jobs, on_done=on_done)
+    keys = [run_key(c, ctrl, est, seed) for _, c, ctrl, est, seed in items]
+    if stream is None:
+        outcomes = run_cells(_job, items, keys, executor, on_done=on_done)
+    else:
+        header = {"kind": "battery", "config": dataclasses.asdict(config)}
+        with CellStream(stream, header, resume=resume) as fh:
+            outcomes = run_cells(_job, items, keys, executor, fh, on_done)
+    rows = [o.value if o.ok else {"survived": False, "passed": False, "error": o.error, "wall_s": None}
+            for o in outcomes]  # fmt: skip
     out: dict = {}
     for (_, case, ctrl, est, seed), row in zip(items, rows, strict=True):
         cell = out.setdefault(case.name, {})
@@ -438,6 +469,7 @@ def write_battery(result: dict, out_dir) -> list[Path]:
 __all__ = [
     "ESTIMATOR_MODES",
     "GROUPS",
+    "STREAM_NAME",
     "agreement",
     "BatteryConfig",
     "Case",
@@ -448,5 +480,6 @@ __all__ = [
     "commanded_path",
     "run_battery",
     "run_cell",
+    "run_key",
     "write_battery",
 ]

@@ -1,4 +1,4 @@
-"""The ``momentum-wbc`` command line: ``sim``, ``compare``, ``sweep`` and ``bench`` (DESIGN.md contract).
+"""The ``momentum-wbc`` command line: ``sim``, ``compare``, ``sweep``, ``battery``, ``view`` and ``bench``.
 
 Exit status: 0 for a completed run (a fall is a result, not an error), 2 for bad input (one line on stderr),
 3 for a feature that is not available yet (``bench``, ``observer-order``, ``--estimator kf`` before their
@@ -134,6 +134,31 @@ def _controllers(values: list[str] | None) -> tuple[str, ...]:
     return tuple(dict.fromkeys(out))
 
 
+def _add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
+    """``--jobs``, ``--backend``, ``--address``, ``--retries`` and ``--resume`` of ``sweep`` and ``battery``."""
+    p.add_argument("--jobs", type=positive_int, default=2, metavar="N",
+                   help="local processes, or the workers of a local Dask cluster (default: 2)")  # fmt: skip
+    p.add_argument("--backend", choices=("local", "dask"), default="local",
+                   help="local processes (default) or a Dask distributed cluster (extra [cluster])")  # fmt: skip
+    p.add_argument("--address", metavar="tcp://HOST:PORT",
+                   help="Dask scheduler (--backend dask; default: a local cluster of --jobs workers)")  # fmt: skip
+    p.add_argument("--retries", type=nonnegative_int, default=3, metavar="N",
+                   help=f"re-runs of a {what} whose worker died (default: 3)")  # fmt: skip
+    p.add_argument("--resume", action="store_true",
+                   help=f"continue the interrupted run in --out: its streamed {what}s are not rerun")  # fmt: skip
+
+
+def _executor_config(args: argparse.Namespace):
+    """The :class:`~momentum_wbc.sim.executor.ExecutorConfig` of the options of :func:`_add_executor_options`."""
+    from .executor import ExecutorConfig
+
+    cfg = ExecutorConfig(backend=args.backend, jobs=args.jobs, address=args.address, retries=args.retries)
+    cfg.validate()
+    if args.resume and not args.out:
+        raise InputError("--resume needs the --out of the run to continue")
+    return cfg
+
+
 # ---------------------------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     """The ``momentum-wbc`` argument parser with its sub-commands."""
@@ -264,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--robot", default="bruce", help="robot name (default: bruce)")
     p.add_argument("--seed", type=nonnegative_int, default=0, metavar="N", help="seed (default: 0)")
-    p.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)")
+    _add_executor_options(p, "cell")
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/sweep-<time>)")
     p.add_argument("--no-plots", action="store_true", help="skip the survival maps")
     p.set_defaults(func=cmd_sweep)
@@ -298,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--noise-seeds", type=list_type("noise-seeds", 0.0), metavar="N,...",
                    help="sensor-noise seeds of the kf runs (default: 0)")  # fmt: skip
     p.add_argument("--robot", default="bruce", help="robot name (default: bruce)")
-    p.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel processes (default: 2)")
+    _add_executor_options(p, "run")
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/battery-<time>)")
     p.set_defaults(func=cmd_battery)
 
@@ -566,6 +591,16 @@ def sweep_table(result: dict) -> str:
     return format_table(headers, rows)
 
 
+def _print_errors(rows: Sequence[dict]) -> None:
+    """One line per cell that raised (the sweep's other cells are in the table)."""
+    bad = [r for r in rows if "error" in r]
+    if bad:
+        print(f"{len(bad)} cells raised (see 'error' in sweep.json):")
+        for r in bad:
+            print(f"  {r['controller']} F={r['force_N']:g} p={r['phase_delay_s']:g} d={r['direction_deg']:g}: "
+                  f"{r['error'].splitlines()[0]}")  # fmt: skip
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``momentum-wbc sweep``: the push grid, sweep.json, survival maps and a table."""
     from .sweep import SweepConfig, run_sweep, write_sweep
@@ -582,12 +617,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     cfg.validate()
+    executor = _executor_config(args)
     _check_robot(args.robot)
     out = Path(args.out) if args.out else default_out("sweep")
+    from .sweep import STREAM_NAME
+
     with _progress(args, "sweep") as bar:
-        result = run_sweep(cfg, jobs=args.jobs, progress=bar)
+        result = run_sweep(cfg, progress=bar, executor=executor, stream=out / STREAM_NAME, resume=args.resume)
     write_sweep(result, out, plots=not args.no_plots)
     print(sweep_table(result))
+    _print_errors(result["cells"])
     print(f"wrote {out}")
     return EXIT_OK
 
@@ -604,10 +643,13 @@ def cmd_battery(args: argparse.Namespace) -> int:
         kw["noise_seeds"] = tuple(int(s) for s in args.noise_seeds)
     cfg = BatteryConfig.short(**kw) if args.short else BatteryConfig(**kw)
     cfg.validate()
+    executor = _executor_config(args)
     _check_robot(args.robot)
     out = Path(args.out) if args.out else default_out("battery")
+    from .battery import STREAM_NAME
+
     with _progress(args, "battery") as bar:
-        result = run_battery(cfg, jobs=args.jobs, progress=bar)
+        result = run_battery(cfg, progress=bar, executor=executor, stream=out / STREAM_NAME, resume=args.resume)
     write_battery(result, out)
     print(battery_table(result))
     print(f"wrote {out}")

@@ -9,7 +9,8 @@ Each cell is a short ``swing-push`` run (:func:`~momentum_wbc.sim.scenarios.scen
 on the right swing foot, starting ``phase_delay_s`` after the first right-foot swing that begins at or after
 ``push_start`` (``PushConfig.phase_delay``), for ``push_duration`` or until touchdown. ``theta = 0`` pushes
 forward (+x), 90 deg to the left (+y). A cell survives if the robot has not fallen by the end of the run.
-Cells run in parallel processes.
+Cells run through :func:`~momentum_wbc.sim.executor.run_cells`: local processes or a Dask cluster, each finished
+cell streamed to a JSONL file (resume), a cell that raises reported in its row (``error``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..exceptions import InputError
+from .cellstream import CellStream
+from .executor import ExecutorConfig, run_cells
 from .io import write_json
 
 LOGGER = logging.getLogger(__name__)
@@ -152,6 +155,26 @@ def _run_cell_job(args: tuple[SweepConfig, dict]) -> dict:
     return run_cell(*args)
 
 
+def cell_key(cell: dict) -> str:
+    """The cell's name in the stream file, e.g. ``"proposed|F=4.0|p=0.05|d=90.0"`` (exact float reprs)."""
+    return f"{cell['controller']}|F={cell['force_N']!r}|p={cell['phase_delay_s']!r}|d={cell['direction_deg']!r}"
+
+
+def error_row(cell: dict, error: str) -> dict:
+    """The row of a cell that raised: not survived, no push, the outcome fields None and ``error``."""
+    return {
+        **cell,
+        "survived": False,
+        "fell": None,
+        "fall_time_s": None,
+        "push_applied": False,
+        "max_swing_foot_error_m": None,
+        "distance_m": None,
+        "wall_s": None,
+        "error": error,
+    }
+
+
 def parallel_map(
     fn: Callable, items: Sequence, jobs: int = 2, on_done: Callable[[int, int], None] | None = None
 ) -> list:
@@ -190,42 +213,71 @@ def parallel_map(
 
 
 def survival_counts(cells: Iterable[dict]) -> dict[str, dict[str, int]]:
-    """Per controller: ``{"survived": n, "total": m, "push_applied": k}``."""
+    """Per controller: ``{"survived": n, "total": m, "push_applied": k, "errors": e}`` (errors: cells that raised)."""
     out: dict[str, dict[str, int]] = {}
     for c in cells:
-        row = out.setdefault(c["controller"], {"survived": 0, "total": 0, "push_applied": 0})
+        row = out.setdefault(c["controller"], {"survived": 0, "total": 0, "push_applied": 0, "errors": 0})
         row["total"] += 1
+        row["errors"] += int("error" in c)
         row["survived"] += int(bool(c["survived"]))
         row["push_applied"] += int(bool(c.get("push_applied", True)))
     return out
 
 
-def run_sweep(config: SweepConfig, jobs: int = 2, progress: Callable | None = None) -> dict:
+def run_sweep(
+    config: SweepConfig,
+    jobs: int = 2,
+    progress: Callable | None = None,
+    executor: ExecutorConfig | None = None,
+    stream: str | os.PathLike | None = None,
+    resume: bool = False,
+) -> dict:
     """Run every cell of the grid.
 
     Args:
         config: the sweep.
-        jobs: worker processes.
+        jobs: local worker processes (ignored when ``executor`` is given).
         progress: optional ``progress(fraction, note)``, e.g. a
             :class:`~momentum_wbc.sim.progress.ProgressBar`.
+        executor: where the cells run (default: ``jobs`` local processes).
+        stream: JSONL file the finished cells are appended to as they finish (None: no stream).
+        resume: reuse the finished cells of an existing ``stream`` of the same sweep.
 
     Returns:
-        ``{"config": ..., "cells": [...], "survival": survival_counts(cells)}`` (JSON-ready).
+        ``{"config": ..., "cells": [...], "survival": survival_counts(cells)}`` (JSON-ready), the cells in grid
+        order; a cell that raised has ``error`` (:func:`error_row`).
+
+    Raises:
+        InputError: a bad config, or an existing stream without ``resume`` or of another sweep.
     """
     config.validate()
+    executor = executor or ExecutorConfig(jobs=jobs)
     cells = config.cells()
-    LOGGER.info("sweep: %d cells of %.1f s on %d processes", len(cells), config.duration, jobs)
+    LOGGER.info("sweep: %d cells of %.1f s on %s", len(cells), config.duration, executor)
 
     def on_done(done: int, total: int) -> None:
         if progress is not None:
             progress(done / total, f"{done}/{total} cells")
 
-    results = parallel_map(_run_cell_job, [(config, c) for c in cells], jobs=jobs, on_done=on_done)
+    items, keys = [(config, c) for c in cells], [cell_key(c) for c in cells]
+    header = {"kind": "sweep", "config": dataclasses.asdict(config)}
+    if stream is None:
+        outcomes = run_cells(_run_cell_job, items, keys, executor, on_done=on_done)
+    else:
+        with CellStream(stream, header, resume=resume) as fh:
+            outcomes = run_cells(_run_cell_job, items, keys, executor, fh, on_done)
+    results = [o.value if o.ok else error_row(c, o.error) for o, c in zip(outcomes, cells, strict=True)]
     return {"config": dataclasses.asdict(config), "cells": results, "survival": survival_counts(results)}
 
 
+STREAM_NAME = "sweep.jsonl"
+
+
 def write_sweep(result: dict, out_dir: str | os.PathLike, plots: bool = True) -> list[Path]:
-    """Write ``sweep.json`` and (if ``plots``) one ``survival_<controller>.png`` each into ``out_dir``."""
+    """Write ``sweep.json`` and (if ``plots``) one ``survival_<controller>.png`` each into ``out_dir``.
+
+    (The cells' stream, :data:`STREAM_NAME`, is written next to it by :func:`run_sweep` while the sweep runs.)
+    """
     out = Path(out_dir)
     paths = [write_json(result, out / "sweep.json")]
     if plots:
@@ -238,8 +290,11 @@ def write_sweep(result: dict, out_dir: str | os.PathLike, plots: bool = True) ->
 
 __all__ = [
     "CONTROLLERS",
+    "STREAM_NAME",
     "SweepConfig",
     "cell_config",
+    "cell_key",
+    "error_row",
     "parallel_map",
     "push_vector",
     "run_cell",
