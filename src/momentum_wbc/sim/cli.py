@@ -207,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", metavar="DIR", help="output directory (default: runs/<scenario>-<controller>-<time>)")
     g.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     g.add_argument("--video", action="store_true", help="render video.mp4 (GIF without ffmpeg) offscreen")
+    g.add_argument("--rerun", action="store_true",
+                   help="write recording.rrd for the Rerun viewer (3-D robot, forces, series; [viz])")  # fmt: skip
 
     parser = _Parser(prog=PROG, description="Momentum-observer whole-body control of bipeds (Heng et al. 2025).")
     sub = parser.add_subparsers(dest="command_name", metavar="COMMAND", required=True)
@@ -326,6 +328,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor_options(p, "run")
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/battery-<time>)")
     p.set_defaults(func=cmd_battery)
+
+    p = sub.add_parser(
+        "view",
+        parents=[common],
+        help="a Rerun recording of a finished run (3-D robot, feet, CoM, DCM, footholds, forces, series)",
+        description="Build RUN_DIR/recording.rrd from a run's log.csv, summary.json and config.json "
+        "(momentum_wbc.sim.view; extra [viz]); open it with `rerun RUN_DIR/recording.rrd`.",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="output directory of `momentum-wbc sim`")
+    p.add_argument("--out", metavar="FILE", help="recording file (default: RUN_DIR/recording.rrd)")
+    p.add_argument("--stride", type=positive_int, default=5, metavar="N",
+                   help="3-D poses every N control ticks (default: 5, 100 Hz); the series have every tick")  # fmt: skip
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser(
         "bench",
@@ -514,13 +529,33 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.scenario == "observer-order":
         return _run_order_study(Path(args.out) if args.out else default_out("observer-order"))
     cfg = build_config(args, args.controller)
+    _check_rerun(args)
     out = Path(args.out) if args.out else default_out(args.scenario, args.controller)
     with _progress(args, f"{args.scenario}/{args.controller}") as bar:
         summary, _ = run_to_dir(cfg, out, plots=not args.no_plots, video=args.video, progress=bar)
     width = max(len(k) for k in summary)
     for key, val in summary.items():
         print(f"{key.ljust(width)}  {_fmt(val, '.6g')}")
+    if args.rerun:
+        from .view import build_recording
+
+        print(f"wrote {build_recording(out)}")
     print(f"wrote {out}")
+    return EXIT_OK
+
+
+def _check_rerun(args: argparse.Namespace) -> None:
+    """With ``--rerun``, fail before the run if rerun-sdk is not installed."""
+    if getattr(args, "rerun", False) and importlib.util.find_spec("rerun") is None:
+        raise InputError("--rerun needs rerun-sdk: pip install 'momentum-wbc[viz]'")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``momentum-wbc view``: the Rerun recording of a finished run."""
+    from .view import ViewConfig, build_recording
+
+    path = build_recording(args.run_dir, args.out, ViewConfig(stride=args.stride))
+    print(f"wrote {path}")
     return EXIT_OK
 
 
@@ -551,6 +586,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     controllers = _controllers(args.controller)
     configs = [build_config(args, c) for c in controllers]
     _check_robot(args.robot)
+    _check_rerun(args)
     out = Path(args.out) if args.out else default_out(args.scenario, "compare")
     # per-run figure sets are left to `sim`; compare draws one figure of all runs
     jobs = [(cfg, out / cfg.controller, False, args.video) for cfg in configs]
@@ -573,6 +609,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
             title=f"{args.scenario}: controller comparison",
         )
     print(compare_table(summaries))
+    if args.rerun:
+        from .view import build_recording
+
+        for s in summaries:
+            print(f"wrote {build_recording(out / s['controller'])}")
     print(f"wrote {out}")
     return EXIT_OK
 

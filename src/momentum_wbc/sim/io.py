@@ -237,30 +237,55 @@ def read_log_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:
     return {name: table[:, j] for j, name in enumerate(names)}
 
 
+#: the :class:`~momentum_wbc.sim.scenarios.ScenarioConfig` fields written to ``config.json`` (what rebuilds the
+#: run's MuJoCo scene for ``momentum-wbc view``)
+RUN_CONFIG_FIELDS = (
+    "scenario",
+    "controller",
+    "robot",
+    "duration",
+    "seed",
+    "estimator",
+    "physics_dt",
+    "push",
+    "terrain",
+)
+
+
+def run_config_record(config) -> dict:
+    """The JSON record of a run's config: :data:`RUN_CONFIG_FIELDS` (push and terrain as dicts or None)."""
+    return to_jsonable({k: getattr(config, k) for k in RUN_CONFIG_FIELDS if hasattr(config, k)})
+
+
 def write_run(result, out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Write a run's ``log.csv`` and ``summary.json`` into ``out_dir``.
+    """Write a run's ``log.csv``, ``summary.json`` and (if it has one) ``config.json`` into ``out_dir``.
 
     Args:
         result: a :class:`~momentum_wbc.sim.scenarios.RunResult` (anything with ``log`` and ``summary``).
         out_dir: output directory (created).
 
     Returns:
-        ``{"log": path, "summary": path}``.
+        ``{"log": path, "summary": path}`` and ``"config"`` if ``result`` has a ``config``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return {
+    paths = {
         "log": write_log_csv(result.log, out / "log.csv"),
         "summary": write_summary(result.summary, out / "summary.json"),
     }
+    if getattr(result, "config", None) is not None:
+        paths["config"] = write_json(run_config_record(result.config), out / "config.json")
+    return paths
 
 
 __all__ = [
+    "RUN_CONFIG_FIELDS",
     "SUMMARY_KEYS",
     "SUMMARY_TYPES",
     "flatten_log",
     "read_json",
     "read_log_csv",
+    "run_config_record",
     "summary_record",
     "to_jsonable",
     "write_compare",
