@@ -110,3 +110,25 @@ def test_dask_local_cluster_same_values_and_a_dead_worker_survived(tmp_path):
     bad = run_cells(fail_on_three, list(range(5)), keys(5), ExecutorConfig(backend="dask", jobs=2))
     assert [o.ok for o in bad] == [True, True, True, False, True]
     assert bad[3].error.startswith("ValueError")
+
+
+def test_a_missing_engine_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(InputError, match=r"momentum-wbc\[cluster\]"):
+        run_cells(square, [1], ["a"], ExecutorConfig(backend="dask"))
+
+
+def test_the_library_imports_without_the_extras():
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['distributed'] = sys.modules['rerun'] = sys.modules['ray'] = None\n"
+            "import momentum_wbc, momentum_wbc.sim.cli, momentum_wbc.sim.sweep, momentum_wbc.sim.battery\n"
+            "import momentum_wbc.sim.executor, momentum_wbc.sim.view\n"
+            "from momentum_wbc.sim.view import build_recording\n"
+            "try:\n    build_recording('.')\nexcept Exception as e:\n    print(type(e).__name__, e)\n")  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "momentum-wbc[viz]" in proc.stdout
