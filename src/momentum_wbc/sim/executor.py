@@ -8,7 +8,8 @@ One interface, :func:`run_cells`, for every backend:
 * ``dask``: a Dask ``distributed`` scheduler at ``address`` (``tcp://host:8786``), or, without an address, a
   ``LocalCluster`` of ``jobs`` single-threaded worker processes on loopback. The scheduler reruns the tasks of a
   worker that dies (``distributed.scheduler.allowed-failures`` times, set from ``retries`` for a cluster started
-  here); a task that still fails reports ``KilledWorker``. Needs the ``[cluster]`` extra.
+  here, whose workers also run without Dask's profiler); a task that still fails reports ``KilledWorker``. Needs
+  the ``[cluster]`` extra.
 
 A cell is ``fn(item)`` with a module-level ``fn``: its result must not depend on where it runs. A cell that raises
 is an error outcome (``"TypeError: ..."`` with the last traceback lines), never an exception of the sweep. With a
@@ -167,7 +168,10 @@ class _Dask:
         self._distributed = distributed
         self._cluster = None
         if address is None:
-            with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+            # the workers' statistical profiler samples the running cell every 10 ms: 20-25 % of a cell's time
+            # here (docs/cluster.md); a sweep does not need it
+            local = {"distributed.scheduler.allowed-failures": retries, "distributed.worker.profile.enabled": False}
+            with dask.config.set(local):
                 self._cluster = distributed.LocalCluster(
                     n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
                 )
