@@ -47,9 +47,9 @@ class CellStream:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if exists:
             self._load()
-            self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            self._fh = open(self.path, "a", encoding="utf-8")
         else:
-            self._fh = open(self.path, "w", encoding="utf-8")  # noqa: SIM115 - closed in close()
+            self._fh = open(self.path, "w", encoding="utf-8")
             self._write({"header": self.header})
 
     def _load(self) -> None:
