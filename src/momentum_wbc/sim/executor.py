@@ -50,12 +50,15 @@ class ExecutorConfig:
         jobs: local worker processes; for ``dask`` without ``address``: the workers of the local cluster.
         address: the Dask scheduler (``tcp://host:port``); None starts a ``LocalCluster`` on loopback.
         retries: times a cell is run again after its worker died (not after it raised: a cell is deterministic).
+        dask_profiler: for a local Dask cluster: keep Dask's statistical profiler on in the workers (it samples the
+            running cell every 10 ms: 20-25 % of a cell's time here, docs/cluster.md; off by default).
     """
 
     backend: str = "local"
     jobs: int = 2
     address: str | None = None
     retries: int = 3
+    dask_profiler: bool = False
 
     def validate(self) -> None:
         """Raise :class:`InputError` on an unknown backend, ``jobs < 1``, ``retries < 0`` or a stray address."""
@@ -161,16 +164,14 @@ def _import_distributed():
 class _Dask:
     """Tasks on a Dask distributed cluster (an existing scheduler, or a LocalCluster started here)."""
 
-    def __init__(self, jobs: int, address: str | None, retries: int):
+    def __init__(self, jobs: int, address: str | None, retries: int, profiler: bool = False):
         distributed = _import_distributed()
         import dask
 
         self._distributed = distributed
         self._cluster = None
         if address is None:
-            # the workers' statistical profiler samples the running cell every 10 ms: 20-25 % of a cell's time
-            # here (docs/cluster.md); a sweep does not need it
-            local = {"distributed.scheduler.allowed-failures": retries, "distributed.worker.profile.enabled": False}
+            local = {"distributed.scheduler.allowed-failures": retries, "distributed.worker.profile.enabled": profiler}
             with dask.config.set(local):
                 self._cluster = distributed.LocalCluster(
                     n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
@@ -213,7 +214,7 @@ def make_backend(config: ExecutorConfig):
     """
     config.validate()
     if config.backend == "dask":
-        return _Dask(config.jobs, config.address, config.retries)
+        return _Dask(config.jobs, config.address, config.retries, config.dask_profiler)
     if config.jobs == 1:
         return _InProcess()
     return _LocalProcesses(config.jobs, config.retries)
