@@ -102,7 +102,8 @@ def test_bad_config_and_keys():
 
 
 def test_dask_local_cluster_same_values_and_a_dead_worker_survived(tmp_path):
-    pytest.importorskip("distributed")
+    import distributed  # noqa: F401  - in [test]: a missing engine fails, it does not skip
+
     items = [(x, 4, str(tmp_path / "marker")) for x in range(8)]
     out = run_cells(die_once, items, keys(8), ExecutorConfig(backend="dask", jobs=2))
     assert (tmp_path / "marker").exists()

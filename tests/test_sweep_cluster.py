@@ -60,7 +60,8 @@ def test_cli_rejects_address_without_dask_and_resume_without_out(capsys):
 
 
 def test_dask_local_cluster_rows_equal_local_rows_bit_for_bit():
-    pytest.importorskip("distributed")
+    import distributed  # noqa: F401  - in [test]: a missing engine fails, it does not skip
+
     cfg = tiny_sweep()
     local = run_sweep(cfg, executor=ExecutorConfig(jobs=1))
     dask = run_sweep(cfg, executor=ExecutorConfig(backend="dask", jobs=2))

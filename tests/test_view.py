@@ -5,13 +5,11 @@ import json
 
 import numpy as np
 import pytest
+import rerun  # noqa: F401 - in [test]: a missing viewer library fails, it does not skip
 
 from momentum_wbc.sim import cli
 from momentum_wbc.sim import io as sim_io
-
-pytest.importorskip("rerun")
-
-from momentum_wbc.sim.view import read_recording  # noqa: E402
+from momentum_wbc.sim.view import read_recording
 
 
 def seconds(td):

@@ -85,6 +85,14 @@ class ControllerConfig:
             towards the other foot [m]; 0.031 m is the nominal DCM offset ``w / (1 + sigma)`` of eq 22.
         touchdown_min_points: contact points of the swing foot whose switches must close for it to count as
             touching (BRUCE: 1 of its toe and heel; a flat foot with corners can ask for more, momentum_wbc.tuning).
+        early_touchdown_points: before the planned duration is over, the points that must touch for the
+            contact to end the step (``None``: every point of the foot; at most the foot's points, at least
+            ``touchdown_min_points``); after it, ``touchdown_min_points`` do. With one point, a pitched foot's
+            first touch ended the step: under an 8 N forward swing-foot push BRUCE's toe touched 1 cm before
+            the sole, the WBC loaded the foot at once, and it bounced off the ground for 0.1 s (touch sensors
+            at zero from 3.34 to 3.46 s) and the robot fell (docs/walking_diagnosis.md).
+        touchdown_grace: ``early_touchdown_points`` apply until this long after the planned duration [s]; later
+            (a foot rocking on a board edge), ``touchdown_min_points`` end the step, until the timeout.
         stand_dcm_margin: after :meth:`BipedController.stop_walking`, the gait stands at a touchdown once the
             command has ramped to zero and the DCM is within this distance of the segment joining the feet
             [m]; otherwise it takes another step.
@@ -191,6 +199,8 @@ class ControllerConfig:
     touchdown_tolerance: float = 0.05
     stand_dcm_margin: float = 0.04
     touchdown_min_points: int = 1
+    early_touchdown_points: int | None = None
+    touchdown_grace: float = 0.0
     start_shift_time: float = 0.3
     start_shift_offset: float = 0.031
     replan_stop: float = 0.05
@@ -415,10 +425,19 @@ class BipedController:
         g.set_command(*cmd)
         fp = self._foot_points
         n_min = self.config.touchdown_min_points
-        right = sum(bool(contacts[i]) for i in fp[0]) >= n_min
-        left = sum(bool(contacts[i]) for i in fp[1]) >= n_min
         sw = g.swing_side
-        if (right if sw == "right" else left) and t - g.step_start < g.T:
+        t_in = t - g.step_start
+        early = t_in < g.T
+        n_r, n_l = sum(bool(contacts[i]) for i in fp[0]), sum(bool(contacts[i]) for i in fp[1])
+        if t_in < g.T + self.config.touchdown_grace and sw is not None:  # before the planned touchdown the swing foot must be down on its points
+            n_early = self.config.early_touchdown_points
+            n_sw = len(fp[0 if sw == "right" else 1])
+            need = max(n_min, n_sw if n_early is None else min(int(n_early), n_sw))
+            right = n_r >= (need if sw == "right" else n_min)
+            left = n_l >= (need if sw == "left" else n_min)
+        else:
+            right, left = n_r >= n_min, n_l >= n_min
+        if (right if sw == "right" else left) and early:
             # Before the planned touchdown, a contact away from the foothold is a scuff, not a landing.
             c = self._foot_center(0 if sw == "right" else 1)
             dx, dy = float(c[0]) - float(g.target[0]), float(c[1]) - float(g.target[1])
