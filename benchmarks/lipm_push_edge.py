@@ -3,8 +3,10 @@
 The LIPM of eqs 18-21 driven by :class:`~momentum_wbc.planner.DCMStepPlanner` (re-planned every 2 ms, the foot
 placed exactly at the plan at the planned time), under a constant horizontal force on the CoM for a while,
 ``xi_dot = omega (xi - p) + f / (m omega)``. Survival: the DCM stays within 0.4 m of the stance foot for 3 s
-after the push. Compares the planner's options: the swing reach bound (``PlannerConfig.swing_speed``) and the
-drift shift (:mod:`momentum_wbc.planner.drift`), over onsets spread across a gait cycle.
+after the push. Compares the planner's options: the swing reach bound (``PlannerConfig.swing_speed``), the
+drift shift (:mod:`momentum_wbc.planner.drift`) and the force feed-forward of ``ControllerConfig.force_feedforward``
+(the force known through a first-order lag of ``ff_bw`` rad/s, the CoM-wrench observer's 20 rad/s, less the part a
+CoP range of ``ankle`` m inside the foot cancels), over onsets spread across a gait cycle.
 
 Usage: ``python benchmarks/lipm_push_edge.py [--forces 6,8,10,12,15] [--onsets 8]``.
 """
@@ -26,12 +28,19 @@ DT = 0.002
 MASS = 4.45
 
 
-def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), swing_reach=True) -> bool:
-    """One push on the LIPM walker; True if the DCM stays within 0.4 m of the stance foot."""
+def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), swing_reach=True,
+             ff_bw: float | None = None, ankle: float = 0.0) -> bool:  # fmt: skip
+    """One push on the LIPM walker; True if the DCM stays within 0.4 m of the stance foot.
+
+    ``ff_bw``: the planner knows the force through a first-order lag of this bandwidth [rad/s] (``inf``: at
+    once; None: not at all); ``ankle``: the CoP moves up to this far inside the foot against the sagittal part of
+    the force [m] (a line foot: no lateral range), as the compensated CoM task does.
+    """
     planner = DCMStepPlanner(cfg, jit=False)
     omega = cfg.omega
     est = DCMDriftEstimator(omega, DT, DCMDriftConfig(enabled=drift))
-    r_push = np.asarray(force, dtype=float) / (MASS * omega)
+    d_push = np.asarray(force, dtype=float) / (MASS * omega**2)  # the force's CoP shift [m]
+    f_known = np.zeros(2)
     stance, p = "left", np.array([0.0, 0.07])
     swing_from = np.array([0.0, -0.07])
     xi = np.array([0.0, 0.07 - 0.031])
@@ -40,10 +49,19 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
         planner.set_swing_origin(swing_from)
     t_end = onset + duration + 3.0
     while t < t_end:
-        u = est.update(float(xi[0]), float(xi[1]), float(p[0]), float(p[1]))
-        plan = planner.plan(xi + np.array(u), p, 0.0, stance, t_step, command)
-        r = r_push if onset <= t < onset + duration else 0.0
-        xi = p - r / omega + (xi - p + r / omega) * math.exp(omega * DT)
+        d = d_push if onset <= t < onset + duration else np.zeros(2)
+        d_eff = d - np.array([min(max(d[0], -ankle), ankle), 0.0])  # what the CoP inside the foot leaves
+        if ff_bw is None:
+            u_ff = np.zeros(2)
+        elif math.isinf(ff_bw):
+            u_ff = d_eff
+        else:
+            f_known += (1.0 - math.exp(-ff_bw * DT)) * (d_eff - f_known)
+            u_ff = f_known
+        u = est.update(float(xi[0]), float(xi[1]), float(p[0] - u_ff[0]), float(p[1] - u_ff[1]))
+        plan = planner.plan(xi + np.array(u) + u_ff, p, 0.0, stance, t_step, command)
+        pe = p - d_eff  # the effective CoP: xi_dot = omega (xi - pe)
+        xi = pe + (xi - pe) * math.exp(omega * DT)
         t += DT
         t_step += DT
         if np.linalg.norm(xi - p) > 0.4:
@@ -72,15 +90,18 @@ def main() -> None:
         "paper bounds + drift": (dataclasses.replace(base, swing_speed=math.inf), True, False),
         "reach 1.2 m/s": (base, False, True),
         "reach 1.2 m/s + drift": (base, True, True),
+        "reach + ff 20 rad/s + drift": (base, True, True, 20.0, 0.0),
+        "reach + ff 20 rad/s + 3 cm CoP + drift": (base, True, True, 20.0, 0.03),
     }
     pushes = {"fwd 0.7 s": ((1, 0), 0.7), "back 0.7 s": ((-1, 0), 0.7), "left 0.5 s": ((0, 1), 0.5),
               "right 0.5 s": ((0, -1), 0.5)}  # fmt: skip
-    for name, (cfg, drift, reach) in variants.items():
+    for name, (cfg, drift, reach, *ff) in variants.items():
+        ff_bw, ankle = (ff[0], ff[1]) if ff else (None, 0.0)
         for pname, (direction, dur) in pushes.items():
             row = []
             for f in forces:
-                ok = sum(survives(cfg, drift, (f * direction[0], f * direction[1]), dur, o, swing_reach=reach)
-                         for o in onsets)  # fmt: skip
+                ok = sum(survives(cfg, drift, (f * direction[0], f * direction[1]), dur, o, swing_reach=reach,
+                                  ff_bw=ff_bw, ankle=ankle) for o in onsets)  # fmt: skip
                 row.append(f"{f:g} N: {ok}/{len(onsets)}")
             LOGGER.info("%-22s %-12s %s", name, pname, "  ".join(row))
 

@@ -410,3 +410,34 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     assert steps >= 10 and robot.com[2] > 0.3
     assert worst < 1e-3
     assert kinematic_wins < 100  # measured: 23 ticks of one backward step at step_x_min after the push
+
+
+@pytest.mark.parametrize("mode", ["com", "proposed"])
+def test_planner_leans_into_a_known_torso_force(mode):
+    """3 N sideways on the torso while walking at 0.2 m/s: the planner's force feed-forward
+    (``ControllerConfig.force_feedforward``) shifts its DCM by ``f / (m omega^2)`` (2.5 cm; a line foot moves no
+    CoP sideways, so none of it is paid for inside the foot), and the DCM-drift estimate, which now learns only
+    what the feed-forward leaves, does not count the force twice. Mode ``proposed`` gets the force from the
+    CoM-wrench observer it runs for the planner (its leg observer does not see a base force)."""
+    robot = momentum_wbc.load_robot("bruce")
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    ctl = BipedController(robot, mode=mode)
+    force = 3.0
+    expected = force / (robot.mass * ctl.omega**2)
+    shift, drift = [], []
+    for _ in range(int(4.5 / ctl.config.dt)):
+        t = plant.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        if t >= 1.5:
+            plant.set_push(plant.base_body_id, np.array([0.0, force, 0.0]))
+        q, v = plant.state()
+        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), (0.2, 0.0, 0.0))
+        plant.step(tau, 2)
+        if t >= 3.0:
+            shift.append(ctl.force_shift[1])
+            drift.append(ctl.drift.u[1])
+    assert robot.com[2] > 0.3
+    assert abs(np.mean(shift) - expected) < 0.25 * expected, (np.mean(shift), expected)
+    assert abs(np.mean(drift)) < 0.4 * expected, np.mean(drift)

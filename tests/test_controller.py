@@ -176,3 +176,27 @@ def test_contact_away_from_the_foothold_is_a_scuff(bruce, tolerance):
         assert first_td < T - 0.02  # accepted after min_contact_fraction * T (<= 0.15 s)
     else:
         assert first_td >= T - 1e-9  # ignored until the planned duration was over
+
+
+@pytest.mark.parametrize("early_points", [None, 1])
+def test_one_point_of_the_swing_foot_does_not_end_the_step_early(bruce, early_points):
+    """Before the planned duration a swing-foot contact ends the step only when every point of the foot touches
+    (``early_touchdown_points=None``): a pitched foot's first toe contact under an 8 N swing push ended the step,
+    the loaded foot bounced off for 0.1 s and BRUCE fell. ``early_touchdown_points=1`` is the previous rule."""
+    cfg = ControllerConfig(start_shift_time=0.0, touchdown_tolerance=float("inf"), early_touchdown_points=early_points)
+    ctl = BipedController(bruce, mode="standard", config=cfg)
+    q, v = bruce.stand_configuration(), np.zeros(bruce.nv)
+    ctl.step(0.0, q, v, np.ones(4, bool))
+    ctl.start_walking(0.002)
+    toe_only = np.array([True, False, True, True])  # the right (first) swing foot's toe, the left foot down
+    t, first_td = 0.002, None
+    while t < 0.5 and first_td is None:
+        t += 0.002
+        ctl.step(t, q, v, toe_only)
+        if ctl.gait.step_index > 0:
+            first_td = t - 0.002
+    T = ctl.config.planner.t_min
+    if early_points is None:
+        assert first_td >= T - 1e-9  # the toe alone waits for the planned duration
+    else:
+        assert first_td < T - 0.02

@@ -135,8 +135,9 @@ class ControllerConfig:
             velocity bias it removes (0.1 m/s stepping in place with the drift shift, 0.25 m/s without) is
             paid for by a standing position error (0.21 m, 0.47 m in 10 s); the integral removes it. Not in
             the paper; 0 disables it.
-        path_proportional_gain: proportional gain on the same position error [1/s], applied to the planner's
-            command at every re-plan (heading frame, within ``velocity_correction_limit``). 0 disables it.
+        path_proportional_gain: proportional gain on the same position error [1/s], added to the planner's
+            command at every re-plan (heading frame, within ``velocity_correction_limit``, errors beyond
+            ``path_window`` not used). 0 disables it. Measured: docs/walking_diagnosis.md, section 11.
         path_window: path errors larger than this are not integrated [m] (a push being recovered).
         velocity_integral_window: steps whose mean velocity differs from the command by more than this are
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
@@ -429,7 +430,8 @@ class BipedController:
         t_in = t - g.step_start
         early = t_in < g.T
         n_r, n_l = sum(bool(contacts[i]) for i in fp[0]), sum(bool(contacts[i]) for i in fp[1])
-        if t_in < g.T + self.config.touchdown_grace and sw is not None:  # before the planned touchdown the swing foot must be down on its points
+        if t_in < g.T + self.config.touchdown_grace and sw is not None:
+            # before the planned touchdown the swing foot must be down on its points (early_touchdown_points)
             n_early = self.config.early_touchdown_points
             n_sw = len(fp[0 if sw == "right" else 1])
             need = max(n_min, n_sw if n_early is None else min(int(n_early), n_sw))
@@ -550,9 +552,11 @@ class BipedController:
             if kp > 0.0 and path is not None:  # P on the path error, heading frame
                 ch, sh = math.cos(hd), math.sin(hd)
                 ex, ey = float(path[0]) - float(com[0]), float(path[1]) - float(com[1])
-                lim = cfg.velocity_correction_limit
-                vc0 = min(max(vc0 + kp * (ch * ex + sh * ey), -lim), lim)
-                vc1 = min(max(vc1 + kp * (-sh * ex + ch * ey), -lim), lim)
+                ehx, ehy = ch * ex + sh * ey, -sh * ex + ch * ey
+                if abs(ehx) <= cfg.path_window and abs(ehy) <= cfg.path_window:  # not a push being recovered
+                    lim = cfg.velocity_correction_limit
+                    vc0 = min(max(vc0 + kp * ehx, -lim), lim)
+                    vc1 = min(max(vc1 + kp * ehy, -lim), lim)
             cmd_plan = (cmd[0] + vc0, cmd[1] + vc1, cmd[2])
             # plan() without its input checks: every argument is a finite float built here (the state was
             # checked by robot.update, t and the command at the top of step()).
