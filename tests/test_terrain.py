@@ -145,3 +145,36 @@ def test_touchdown_hold_keeps_the_stance_compensation_through_an_impact():
     np.testing.assert_array_equal(ctl._touchdown_hold(1.044, both, b), b)
     off = BipedController(robot, "proposed", ControllerConfig(stance_touchdown_hold=0.0), jit=False)
     assert off.config.stance_touchdown_hold == 0.0
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_horizontal_end_fraction_lands_vertically_over_the_foothold(jit):
+    if jit and not jit_available():
+        pytest.skip("numba not available")
+    cfg = SwingConfig(horizontal_end_fraction=0.85)
+    sw, paper = _swing(cfg, jit), _swing(SwingConfig(), jit)
+    t_xy = 0.85 * 0.24
+    # the horizontal quintic is at the target from 0.85 T on, while z still descends (unchanged)
+    for t in (t_xy, 0.22, 0.24):
+        p, v, _ = sw.evaluate(t)
+        np.testing.assert_allclose(p[:2], [0.1, -0.07], atol=1e-12)
+        np.testing.assert_allclose(v[:2], 0.0, atol=1e-12)
+        assert p[2] == pytest.approx(paper.evaluate(t)[0][2], abs=1e-12)
+    # the paper's horizontal quintic is still 3 mm short of the target at 0.85 T
+    assert 0.1 - paper.evaluate(t_xy)[0][0] > 0.002
+    # a re-plan towards a moved target keeps the 0.85 T end
+    sw.replan(0.1, [0.12, -0.06, 0.034], 0.24)
+    np.testing.assert_allclose(sw.evaluate(t_xy)[0][:2], [0.12, -0.06], atol=1e-12)
+
+
+@pytest.mark.skipif(not jit_available(), reason="numba not available")
+def test_horizontal_end_fraction_same_on_both_paths():
+    cfg = SwingConfig(horizontal_end_fraction=0.85)
+    a, b = _swing(cfg, False), _swing(cfg, True)
+    for t in np.linspace(0.0, 0.2, 41):
+        a.replan(t, [0.1 + 0.1 * t, -0.07, 0.034], 0.24 + 0.05 * t)
+        b.replan(t, [0.1 + 0.1 * t, -0.07, 0.034], 0.24 + 0.05 * t)
+        for x, y in zip(a.evaluate(t), b.evaluate(t), strict=True):
+            np.testing.assert_allclose(x, y, atol=1e-12)
+    with pytest.raises(InputError):
+        SwingConfig(horizontal_end_fraction=0.0)

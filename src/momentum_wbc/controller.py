@@ -171,6 +171,7 @@ class ControllerConfig:
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(first_swing="right", timeout_margin=0.1))
     swing_ground_margin: float = 0.0
     touchdown_tolerance: float = 0.05
+    edge_contact_height: float = float("inf")
     stand_dcm_margin: float = 0.04
     touchdown_min_points: int = 1
     start_shift_time: float = 0.3
@@ -389,10 +390,11 @@ class BipedController:
         left = sum(bool(contacts[i]) for i in fp[1]) >= n_min
         sw = g.swing_side
         if (right if sw == "right" else left) and t - g.step_start < g.T:
-            # Before the planned touchdown, a contact away from the foothold is a scuff, not a landing.
+            # Before the planned touchdown, a contact away from the foothold is a scuff, not a landing, and so
+            # is a board edge under one point of a foot whose other point is still over lower ground.
             c = self._foot_center(0 if sw == "right" else 1)
             dx, dy = float(c[0]) - float(g.target[0]), float(c[1]) - float(g.target[1])
-            if dx * dx + dy * dy > self.config.touchdown_tolerance**2:
+            if dx * dx + dy * dy > self.config.touchdown_tolerance**2 or self._on_edge_above_target(contacts):
                 if sw == "right":
                     right = False
                 else:
@@ -408,6 +410,28 @@ class BipedController:
             else:
                 self._td_com = None
         return event
+
+    def _on_edge_above_target(self, contacts: np.ndarray) -> bool:
+        """``ControllerConfig.edge_contact_height``: the swing foot touches only with points above its target.
+
+        True when some of the swing foot's points touch, all of those are more than ``edge_contact_height``
+        above the swing target's ground, and at least one point of the foot does not touch: the foot met a
+        board higher than the ground it aims at with one point (toe on a board's near edge, heel over the
+        floor), and the rest of the foot is still coming down.
+        """
+        tol = self.config.edge_contact_height
+        if not math.isfinite(tol):
+            return False
+        g, robot = self.gait, self.robot
+        rows = self._foot_points[0 if g.swing_side == "right" else 1]
+        ground = float(g.stance_anchor[2])
+        if self.config.swing_target_ground == "lower":
+            ground = min(ground, g.swing_ground)
+        ground -= self.config.swing_ground_margin
+        touching = [i for i in rows if contacts[i]]
+        if not touching or len(touching) == len(rows):
+            return False
+        return all(float(robot.point_pos[i, 2]) > ground + tol for i in touching)
 
     def _update_velocity_correction(self, t: float, cmd) -> None:
         """Per-step integral of (commanded - measured mean step velocity), heading frame."""

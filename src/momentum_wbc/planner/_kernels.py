@@ -15,7 +15,7 @@ Layouts:
   ``z_up`` (lift segment, absent when ``flags[0] == 0``), ``z_down``; columns ``t_start, duration, p0, v0, a0,
   p1, v1, a1, c0..c5``.
 * swing parameters ``spar`` (:func:`swing_parameters`): ``apex_height, apex_fraction, v_td_x, v_td_y, v_td_z,
-  replan_cutoff, min_segment_time``; ``flags[0]`` (int64) is 1 while the lift segment exists.
+  replan_cutoff, min_segment_time, horizontal_end_fraction``; ``flags[0]`` (int64) is 1 while the lift segment exists.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ S_T0, S_DUR, S_BC, S_C = 0, 1, 2, 8
 SEG_COLS = 14
 ROW_X, ROW_Y, ROW_UP, ROW_DOWN = 0, 1, 2, 3
 # Entries of the swing parameter vector.
-P_APEX_H, P_APEX_F, P_VTD, P_CUTOFF, P_MIN_SEG = 0, 1, 2, 5, 6
-N_SPAR = 7
+P_APEX_H, P_APEX_F, P_VTD, P_CUTOFF, P_MIN_SEG, P_XY_END = 0, 1, 2, 5, 6, 7
+N_SPAR = 8
 
 
 def planner_constants(cfg) -> np.ndarray:
@@ -67,6 +67,7 @@ def swing_parameters(cfg) -> np.ndarray:
     out[P_VTD : P_VTD + 3] = [float(v) for v in cfg.touchdown_velocity]
     out[P_CUTOFF] = cfg.replan_cutoff
     out[P_MIN_SEG] = cfg.min_segment_time
+    out[P_XY_END] = cfg.horizontal_end_fraction
     return out
 
 
@@ -342,15 +343,20 @@ def swing_plan(
 ):  # pragma: no cover
     """Quintics from the state ``(p, v, a)`` at ``t`` to ``target`` at ``t_td``: mirrors ``SwingTrajectory._plan``.
 
-    x, y: one segment to the touchdown velocity with zero end acceleration. z: lift to the apex
+    x, y: one segment to the touchdown velocity with zero end acceleration, ending at
+    ``t_lift + horizontal_end_fraction (t_td - t_lift)`` (at ``t_td`` once that is less than ``min_segment_time``
+    ahead). z: lift to the apex
     ``(max(z_lift, z_target) + apex_height, 0, a_apex)`` at ``t_lift + apex_fraction (t_td - t_lift)`` and
     descent, or the descent alone once the apex is less than ``min_segment_time`` ahead (``flags[0] = 0``).
     """
     vtx, vty, vtz = spar[P_VTD], spar[P_VTD + 1], spar[P_VTD + 2]
     tx, ty, tz = target[0], target[1], target[2]
     dur = t_td - t
-    _seg_set(seg, ROW_X, t, dur, px, vx, ax, tx, vtx, 0.0)
-    _seg_set(seg, ROW_Y, t, dur, py, vy, ay, ty, vty, 0.0)
+    dur_xy = t_lift + spar[P_XY_END] * (t_td - t_lift) - t
+    if dur_xy < spar[P_MIN_SEG]:
+        dur_xy = dur
+    _seg_set(seg, ROW_X, t, dur_xy, px, vx, ax, tx, vtx, 0.0)
+    _seg_set(seg, ROW_Y, t, dur_xy, py, vy, ay, ty, vty, 0.0)
     t_apex = t_lift + spar[P_APEX_F] * (t_td - t_lift)
     z_apex = max(z_lift, tz) + spar[P_APEX_H]
     if t_apex - t >= spar[P_MIN_SEG]:

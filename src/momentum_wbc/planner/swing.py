@@ -7,7 +7,8 @@ position, velocity and acceleration as the old one at that instant, and the refe
 re-plan whatever the new target and touchdown time.
 
 Horizontal (x, y): one quintic from the current reference state to the target with the touchdown velocity
-``touchdown_velocity[:2]`` and zero acceleration at :math:`T^*`.
+``touchdown_velocity[:2]`` and zero acceleration at :math:`T^*` (or earlier, at ``horizontal_end_fraction`` of
+the step, so that the foot comes down vertically over the foothold).
 
 Vertical (z): two quintic segments joined at the apex, at ``apex_fraction`` of the step:
 
@@ -138,6 +139,12 @@ class SwingConfig:
             about 40 ms.
             0 keeps the touchdown velocity (the reference before issue #13).
         late_descent_speed: largest downward speed of that late descent [m/s].
+        horizontal_end_fraction: the horizontal (x, y) quintic reaches the target, at the touchdown velocity's
+            x and y, at this fraction of the step (lift-off to :math:`T^*`) instead of at :math:`T^*` (1, the
+            default: eq 24 as the paper). Below 1 the last part of the descent is vertical over the foothold:
+            a foot coming down next to a board's side meets the floor or the board's top instead of the side
+            (docs/terrain_diagnosis.md, "2 cm boards"). Once that time is less than ``min_segment_time``
+            ahead, a re-plan ends the horizontal segment at :math:`T^*`.
     """
 
     apex_height: float = 0.035
@@ -147,6 +154,7 @@ class SwingConfig:
     min_segment_time: float = 0.01
     late_descent_acceleration: float = 10.0
     late_descent_speed: float = 0.3
+    horizontal_end_fraction: float = 1.0
 
     def __post_init__(self):
         if not (math.isfinite(self.apex_height) and self.apex_height > 0.0):
@@ -163,6 +171,8 @@ class SwingConfig:
             raise InputError(f"late_descent_acceleration={self.late_descent_acceleration} but must be finite and >= 0")
         if not (math.isfinite(self.late_descent_speed) and self.late_descent_speed >= 0.0):
             raise InputError(f"late_descent_speed={self.late_descent_speed} but must be finite and >= 0")
+        if not 0.0 < self.horizontal_end_fraction <= 1.0:
+            raise InputError(f"horizontal_end_fraction={self.horizontal_end_fraction} but must lie in (0, 1]")
 
 
 class SwingTrajectory:
@@ -312,7 +322,10 @@ class SwingTrajectory:
         self.t_touchdown = t_td
         self.target = target.copy()
         dur = t_td - t
-        self._xy = _Seg(t, dur, ((px, vx, ax, tx, vtx, 0.0), (py, vy, ay, ty, vty, 0.0)))
+        dur_xy = self.t_liftoff + cfg.horizontal_end_fraction * (t_td - self.t_liftoff) - t
+        if dur_xy < cfg.min_segment_time:
+            dur_xy = dur
+        self._xy = _Seg(t, dur_xy, ((px, vx, ax, tx, vtx, 0.0), (py, vy, ay, ty, vty, 0.0)))
         t_apex = self.t_apex
         z_apex = max(self.z_liftoff, tz) + cfg.apex_height
         if t_apex - t >= cfg.min_segment_time:

@@ -264,6 +264,8 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         "stance_mask": (robot.n_points,),
         "f_hat_stance": (3,),
         "anchor_z": (),
+        # per contact point: simulator-truth position (world) [m] (the toe and heel heights at board edges)
+        "point_pos": (robot.n_points, 3),
     }
     log = {k: np.full((n_ticks, *s), np.nan) for k, s in cols.items()}
     fell = False
@@ -375,6 +377,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         if leg is not None:
             log["f_hat_stance"][k] = leg.f_hat_st.sum(axis=0)
         log["anchor_z"][k] = ctl.gait.stance_anchor[2]
+        log["point_pos"][k] = truth.point_pos
         if x_start is None and t >= config.walk_start:
             x_start = truth.com.copy()
         if has_fallen(float(truth.com[2] - truth.point_pos[:, 2].min()) / fall_scale, _tilt(R)):
