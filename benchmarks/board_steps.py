@@ -3,14 +3,18 @@
 For every step of one ``terrain`` run: the ground under the swing foot at lift-off and under each of its two
 points at touchdown (board or floor, from the seeded terrain), the swing reference's apex against the highest
 board the foot passes over, the swing points' smallest clearance over the terrain under them, contacts of the
-swing foot before its touchdown (stubbed on a board rise, scuffed on the floor), the touchdown time against T
-and how the step ended (contact or time-out), and the stance height the controller took (anchor) against the
-ground under the stance points. The last steps before a fall are printed; ``--npz`` keeps the log.
+swing foot before its touchdown (against a board's side or edge, resting on a board's top, scuffing the
+floor), the touchdown time against T and how the step ended (contact or time-out), and the stance height the
+controller took (anchor) against the ground under the stance points. The last steps before a fall are
+printed; ``--npz`` keeps the log.
 
 Usage::
 
-    PYTHONPATH=src python benchmarks/board_steps.py --controller proposed --seed 0 --height 0.02 [--last 6]
-        [--duration 20] [--set key=value ...] [--json out.json] [--npz log.npz] [--png fig.png --window 1.5]
+    PYTHONPATH=src:benchmarks python benchmarks/board_steps.py --controller proposed --seed 0 --height 0.02
+        [--last 6] [--duration 20] [--set key=value ...] [--json out.json] [--npz log.npz]
+    # a battery with the account of the last 2 s before each fall, one JSON per run
+    PYTHONPATH=src:benchmarks python benchmarks/board_steps.py --controller standard,com,proposed --seed 0-9
+        --last 0 --outdir runs/board_steps
 """
 
 from __future__ import annotations
@@ -62,8 +66,9 @@ def step_records(log: dict, boards, sphere: float = SPHERE_RADIUS) -> list[dict]
         # the swing: clearance of each swing point over the terrain under it (sphere footprint), apex
         clear = np.inf
         obstacle = 0.0
-        stub = None  # first contact of a swing point with a board top or side above the target ground
-        scuff = None
+        stub = None  # first contact of a swing point with a board's side or edge (below its top, or off it)
+        on_top = None  # first contact of a swing point resting on a board's top before the touchdown
+        scuff = None  # first contact with the floor before the touchdown
         ref_apex = float(np.nanmax(log["swing_ref"][a:b, 2])) - 0.024
         target_ground = float(np.nanmin(log["swing_ref"][b - 1 : b, 2])) - 0.024
         for k in range(a + 1, b):
@@ -79,9 +84,14 @@ def step_records(log: dict, boards, sphere: float = SPHERE_RADIUS) -> list[dict]
                         "ground_under": round(g, 3),
                         "ground_at_centre": round(ground_height(boards, pp[k, i, 0], pp[k, i, 1]), 3),
                     }
-                    if g > 0.005 and stub is None and k < b - 1:
+                    if k >= b - 1:
+                        continue
+                    side = ev["ground_at_centre"] < g - 1e-9 or float(pp[k, i, 2]) < g - 0.002
+                    if g > 0.005 and side and stub is None:
                         stub = ev
-                    elif scuff is None and k < b - 1:
+                    elif g > 0.005 and not side and on_top is None:
+                        on_top = ev
+                    elif g <= 0.005 and scuff is None:
                         scuff = ev
         st_ground = [ground_height(boards, *pp[a + 1, i, :2]) for i in stp]
         first = np.flatnonzero(cont[a + 1 : b + 1][:, list(sw)].any(axis=1) & (t[a + 1 : b + 1] - t[a] > 0.04))
@@ -101,6 +111,7 @@ def step_records(log: dict, boards, sphere: float = SPHERE_RADIUS) -> list[dict]
                 "obstacle": round(obstacle, 3),
                 "min_clearance": round(clear, 4),
                 "stub": stub,
+                "on_top": on_top,
                 "scuff": scuff,
                 "anchor": round(float(log["anchor_z"][a + 1]), 4),
                 "stance_ground_toe_heel": [round(g, 3) for g in st_ground],
@@ -129,39 +140,82 @@ def run(
     return res.summary, res.log, step_records(res.log, boards), boards
 
 
+def fall_account(summary: dict, steps: list[dict], window: float = 2.0) -> dict:
+    """What the steps of the last ``window`` seconds before a fall did (all steps if the run did not fall).
+
+    Counts: ``edge`` touchdowns (the swing foot's toe and heel over different ground heights), ``one_point``
+    touchdowns among them (one point touching, the other in the air), ``stubs`` (a swing point against a board's
+    side or edge before touchdown), ``timeouts`` and ``early`` touchdowns (before 0.8 T), and the first step
+    of the window with any of them.
+    """
+    ft = summary["fall_time_s"]
+    win = [s for s in steps if ft is None or s["t"] >= ft - window]
+    out = {"edge": 0, "one_point": 0, "stubs": 0, "timeouts": 0, "early": 0, "first": None}
+    for s in win:
+        kinds = []
+        if len(set(s["td_ground_toe_heel"])) > 1:
+            out["edge"] += 1
+            kinds.append("edge")
+            if sum(s["td_points_touching"]) == 1:
+                out["one_point"] += 1
+                kinds.append("one-point")
+        if s["stub"] is not None:
+            out["stubs"] += 1
+            kinds.append(f"stub {s['stub']['point']} at {s['stub']['tau']} T")
+        if s["ended"] == "timeout":
+            out["timeouts"] += 1
+            kinds.append("timeout")
+        if s["ended"] == "contact" and s["dur_over_T"] < 0.8:
+            out["early"] += 1
+            kinds.append(f"early {s['dur_over_T']} T")
+        if kinds and out["first"] is None:
+            out["first"] = f"{s['t']:.2f} s {s['swing']} swing: " + ", ".join(kinds)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--controller", default="proposed")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--controller", default="proposed", help="one, or several comma-separated")
+    ap.add_argument("--seed", default="0", help="one seed, a range 0-9 or a list 0,3,4")
     ap.add_argument("--height", type=float, default=0.02)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--last", type=int, default=6)
     ap.add_argument("--set", action="append", default=[], help="controller config override key=value (repeat)")
     ap.add_argument("--json", default=None, help="write the summary and every step record here")
     ap.add_argument("--npz", default=None)
+    ap.add_argument("--outdir", default=None, help="write <controller>_s<seed>.json (summary, steps) here")
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    summary, log, steps, _ = run(args.controller, args.seed, args.height, args.duration, args.set)
-    LOGGER.info(
-        "%s seed %d h=%.3f: fell=%s t=%s steps=%d",
-        args.controller,
-        args.seed,
-        args.height,
-        summary["fell"],
-        summary["fall_time_s"],
-        len(steps),
-    )
-    n_stub = sum(s["stub"] is not None for s in steps)
-    n_to = sum(s["ended"] == "timeout" for s in steps)
-    n_edge = sum(len(set(s["td_ground_toe_heel"])) > 1 for s in steps)
-    LOGGER.info("stubs %d, time-outs %d, touchdowns across a board edge %d", n_stub, n_to, n_edge)
-    for s in steps[-args.last :]:
-        LOGGER.info("%s", json.dumps(s))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"summary": summary, "steps": steps}, fh)
-    if args.npz:
-        np.savez_compressed(args.npz, **log)
+    from terrain_seeds import _seeds
+
+    for ctl in args.controller.split(","):
+        for seed in _seeds(args.seed):
+            summary, log, steps, _ = run(ctl, seed, args.height, args.duration, args.set)
+            acc = fall_account(summary, steps)
+            LOGGER.info(
+                "%s seed %d h=%.3f: fell=%s t=%s steps=%d | last 2 s: %s",
+                ctl,
+                seed,
+                args.height,
+                summary["fell"],
+                summary["fall_time_s"],
+                len(steps),
+                json.dumps(acc),
+            )
+            for s in steps[-args.last :] if args.last > 0 else []:
+                LOGGER.info("%s", json.dumps(s))
+            record = {"summary": summary, "steps": steps, "fall_account": acc, "overrides": args.set}
+            if args.outdir:
+                import os
+
+                os.makedirs(args.outdir, exist_ok=True)
+                with open(os.path.join(args.outdir, f"{ctl}_s{seed}.json"), "w") as fh:
+                    json.dump(record, fh)
+            if args.json:
+                with open(args.json, "w") as fh:
+                    json.dump(record, fh)
+            if args.npz:
+                np.savez_compressed(args.npz, **log)
 
 
 if __name__ == "__main__":

@@ -178,3 +178,35 @@ def test_horizontal_end_fraction_same_on_both_paths():
             np.testing.assert_allclose(x, y, atol=1e-12)
     with pytest.raises(InputError):
         SwingConfig(horizontal_end_fraction=0.0)
+
+
+def _one_point_edge_touchdowns(log) -> int:
+    """Touchdowns at which the new stance foot touches with one point while the other is > 1 cm higher."""
+    st = log["stance"]
+    n = 0
+    for k in np.flatnonzero(np.diff(st) != 0) + 1:
+        rows = (0, 1) if st[k] == 0 else (2, 3)
+        touching = log["contacts"][k, list(rows)] > 0.5
+        z = log["point_pos"][k, list(rows), 2]
+        if touching.sum() == 1 and abs(z[0] - z[1]) > 0.01:
+            n += 1
+    return n
+
+
+@pytest.mark.parametrize("edge", [0.005, math.inf])
+def test_a_foot_on_a_board_edge_lands_on_both_points(edge):
+    """2 cm boards, seed 6, proposed: the left toe meets a board's near edge at 0.73 T (1.63 s) with the heel over
+    the floor. Ending the step there (``edge_contact_height=inf``, before) leaves the heel to drop 2 cm in stance
+    and the robot falls at 2.8 s; with the rule the step goes on until the heel lands and the robot walks on."""
+    from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
+
+    cfg = scenario_defaults("terrain", controller="proposed", seed=6, duration=3.2)
+    cfg.terrain = dataclasses.replace(cfg.terrain, heights=(0.02,))
+    cfg.controller_config = ControllerConfig(edge_contact_height=edge)
+    res = run_scenario(cfg)
+    if math.isfinite(edge):
+        assert not res.summary["fell"]
+        assert _one_point_edge_touchdowns(res.log) == 0
+    else:
+        assert res.summary["fell"]
+        assert _one_point_edge_touchdowns(res.log) >= 1

@@ -74,6 +74,17 @@ class ControllerConfig:
             [m]; a contact farther away is a scuff, typically the trailing toe at lift-off after a long step,
             which ended steps 5 cm after lift-off and felled BRUCE (docs/walking_diagnosis.md). After the
             planned duration any contact ends the step. ``inf`` accepts every contact (the previous rule).
+        edge_contact_height: before the planned duration, a swing-foot contact does not end the step when
+            every touching point of the foot is more than this above the swing target's ground [m] and another
+            point of the foot is still in the air: the foot met a board higher than the ground it aims at with
+            one point (a toe on a board's near edge, the heel over the floor). The step goes on, the reference
+            keeps descending, and it ends when the second point touches (the foot rests across the edge on both
+            points, the stance height from the lower one) or at ``T``. On 2 cm boards a step that ended at the
+            toe's contact (0.73 T, median) left the heel to drop 2 cm onto the floor in stance (170-430 N), the
+            stance height at the toe's and the DCM up to twice as far from the new stance foot as at a normal
+            touchdown: the first event in the last 2 s before 9 of 9 standard, 9 of 10 com and 7 of 8 proposed
+            falls (docs/terrain_diagnosis.md, "2 cm boards"). 0.005 m (default): 2 cm boards 2/7/6 of 10 walks
+            (standard/com/proposed; inf: 1/0/2). ``inf`` disables it (the rule before).
         start_shift_time: :meth:`BipedController.start_walking` first shifts the standing CoM reference from
             where it stands to ``start_shift_offset`` inside the first stance foot over this time [s] (a
             double-support weight shift, smoothstep), then lifts the first swing foot. Without it the first
@@ -171,7 +182,7 @@ class ControllerConfig:
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(first_swing="right", timeout_margin=0.1))
     swing_ground_margin: float = 0.0
     touchdown_tolerance: float = 0.05
-    edge_contact_height: float = float("inf")
+    edge_contact_height: float = 0.005
     stand_dcm_margin: float = 0.04
     touchdown_min_points: int = 1
     start_shift_time: float = 0.3

@@ -178,6 +178,7 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         touchdown_min_points=touchdown_points,
         gait=dataclasses.replace(base.gait, timeout_margin=base.gait.timeout_margin * tau),
         touchdown_tolerance=base.touchdown_tolerance * lam,
+        edge_contact_height=base.edge_contact_height * lam,
         stand_dcm_margin=base.stand_dcm_margin * lam,
         start_shift_time=base.start_shift_time * tau,
         start_shift_offset=base.start_shift_offset * lam,
