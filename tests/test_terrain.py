@@ -1,5 +1,6 @@
 """Issue #13 (uneven terrain): late-contact swing descent, swing target at the lower known ground, the stance-side
-compensation low-pass and the WBC's contact mask. docs/terrain_diagnosis.md gives the measurements behind them."""
+compensation low-pass, the WBC's contact mask, the swing's horizontal end fraction and, for 2 cm boards, the
+board-edge contact that does not end a step. docs/terrain_diagnosis.md gives the measurements behind them."""
 
 from __future__ import annotations
 
