@@ -136,7 +136,24 @@ MUTANTS = (
     Mutant(
         "scuff-ends-the-step",
         "a toe scuff away from the foothold before T ends the step (no touchdown tolerance)",
-        ((CTL, "if dx * dx + dy * dy > self.config.touchdown_tolerance**2:", "if False:"),),
+        (
+            (
+                CTL,
+                "if dx * dx + dy * dy > self.config.touchdown_tolerance**2 or self._on_edge_above_target(contacts):",
+                "if self._on_edge_above_target(contacts):",
+            ),
+        ),
+    ),
+    Mutant(
+        "edge-contact-ends-the-step",
+        "a toe on a board's edge with the heel over the floor ends the step (no edge_contact_height rule)",
+        (
+            (
+                CTL,
+                "if dx * dx + dy * dy > self.config.touchdown_tolerance**2 or self._on_edge_above_target(contacts):",
+                "if dx * dx + dy * dy > self.config.touchdown_tolerance**2:",
+            ),
+        ),
     ),
     Mutant(
         "drift-shift-ignored",
