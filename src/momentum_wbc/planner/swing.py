@@ -142,7 +142,8 @@ class SwingConfig:
         horizontal_end_fraction: the horizontal (x, y) quintic reaches the target, at the touchdown velocity's
             x and y, at this fraction of the step (lift-off to :math:`T^*`) instead of at :math:`T^*` (1, the
             default: eq 24 as the paper). Below 1 the last part of the descent is vertical over the foothold:
-            a foot coming down next to a board's side meets the floor or the board's top instead of the side
+            a foot coming down next to a board's side meets the floor or the board's top instead of the side.
+            Measured worse, not better: 0.85 on 2 cm boards, proposed, 1 of 10 seeds walk against 6 at 1
             (docs/terrain_diagnosis.md, "2 cm boards"). Once that time is less than ``min_segment_time``
             ahead, a re-plan ends the horizontal segment at :math:`T^*`.
     """
