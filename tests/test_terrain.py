@@ -1,5 +1,6 @@
 """Issue #13 (uneven terrain): late-contact swing descent, swing target at the lower known ground, the stance-side
-compensation low-pass and the WBC's contact mask. docs/terrain_diagnosis.md gives the measurements behind them."""
+compensation low-pass, the WBC's contact mask, the swing's horizontal end fraction and, for 2 cm boards, the
+board-edge contact that does not end a step. docs/terrain_diagnosis.md gives the measurements behind them."""
 
 from __future__ import annotations
 
@@ -145,3 +146,68 @@ def test_touchdown_hold_keeps_the_stance_compensation_through_an_impact():
     np.testing.assert_array_equal(ctl._touchdown_hold(1.044, both, b), b)
     off = BipedController(robot, "proposed", ControllerConfig(stance_touchdown_hold=0.0), jit=False)
     assert off.config.stance_touchdown_hold == 0.0
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_horizontal_end_fraction_lands_vertically_over_the_foothold(jit):
+    if jit and not jit_available():
+        pytest.skip("numba not available")
+    cfg = SwingConfig(horizontal_end_fraction=0.85)
+    sw, paper = _swing(cfg, jit), _swing(SwingConfig(), jit)
+    t_xy = 0.85 * 0.24
+    # the horizontal quintic is at the target from 0.85 T on, while z still descends (unchanged)
+    for t in (t_xy, 0.22, 0.24):
+        p, v, _ = sw.evaluate(t)
+        np.testing.assert_allclose(p[:2], [0.1, -0.07], atol=1e-12)
+        np.testing.assert_allclose(v[:2], 0.0, atol=1e-12)
+        assert p[2] == pytest.approx(paper.evaluate(t)[0][2], abs=1e-12)
+    # the paper's horizontal quintic is still 3 mm short of the target at 0.85 T
+    assert 0.1 - paper.evaluate(t_xy)[0][0] > 0.002
+    # a re-plan towards a moved target keeps the 0.85 T end
+    sw.replan(0.1, [0.12, -0.06, 0.034], 0.24)
+    np.testing.assert_allclose(sw.evaluate(t_xy)[0][:2], [0.12, -0.06], atol=1e-12)
+
+
+@pytest.mark.skipif(not jit_available(), reason="numba not available")
+def test_horizontal_end_fraction_same_on_both_paths():
+    cfg = SwingConfig(horizontal_end_fraction=0.85)
+    a, b = _swing(cfg, False), _swing(cfg, True)
+    for t in np.linspace(0.0, 0.2, 41):
+        a.replan(t, [0.1 + 0.1 * t, -0.07, 0.034], 0.24 + 0.05 * t)
+        b.replan(t, [0.1 + 0.1 * t, -0.07, 0.034], 0.24 + 0.05 * t)
+        for x, y in zip(a.evaluate(t), b.evaluate(t), strict=True):
+            np.testing.assert_allclose(x, y, atol=1e-12)
+    with pytest.raises(InputError):
+        SwingConfig(horizontal_end_fraction=0.0)
+
+
+def _one_point_edge_touchdowns(log) -> int:
+    """Touchdowns at which the new stance foot touches with one point while the other is > 1 cm higher."""
+    st = log["stance"]
+    n = 0
+    for k in np.flatnonzero(np.diff(st) != 0) + 1:
+        rows = (0, 1) if st[k] == 0 else (2, 3)
+        touching = log["contacts"][k, list(rows)] > 0.5
+        z = log["point_pos"][k, list(rows), 2]
+        if touching.sum() == 1 and abs(z[0] - z[1]) > 0.01:
+            n += 1
+    return n
+
+
+@pytest.mark.parametrize("edge", [0.005, math.inf])
+def test_a_foot_on_a_board_edge_lands_on_both_points(edge):
+    """2 cm boards, seed 6, proposed: the left toe meets a board's near edge at 0.73 T (1.63 s) with the heel over
+    the floor. Ending the step there (``edge_contact_height=inf``, before) leaves the heel to drop 2 cm in stance
+    and the robot falls at 2.8 s; with the rule the step goes on until the heel lands and the robot walks on."""
+    from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
+
+    cfg = scenario_defaults("terrain", controller="proposed", seed=6, duration=3.2)
+    cfg.terrain = dataclasses.replace(cfg.terrain, heights=(0.02,))
+    cfg.controller_config = ControllerConfig(edge_contact_height=edge)
+    res = run_scenario(cfg)
+    if math.isfinite(edge):
+        assert not res.summary["fell"]
+        assert _one_point_edge_touchdowns(res.log) == 0
+    else:
+        assert res.summary["fell"]
+        assert _one_point_edge_touchdowns(res.log) >= 1
