@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import momentum_wbc
-from momentum_wbc.controller import BipedController
+from momentum_wbc.controller import BipedController, ControllerConfig
 from momentum_wbc.sim.plant import MujocoPlant
 from momentum_wbc.sim.scenarios import (
     FALL_MAX_TILT,
@@ -422,7 +422,7 @@ def test_planner_leans_into_a_known_torso_force(mode):
     robot = momentum_wbc.load_robot("bruce")
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())
-    ctl = BipedController(robot, mode=mode)
+    ctl = BipedController(robot, mode=mode, config=ControllerConfig(force_feedforward=True))
     force = 3.0
     expected = force / (robot.mass * ctl.omega**2)
     shift, drift = [], []

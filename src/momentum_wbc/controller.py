@@ -101,7 +101,10 @@ class ControllerConfig:
             ``touchdown_min_points``); after it, ``touchdown_min_points`` do. With one point, a pitched foot's
             first touch ended the step: under an 8 N forward swing-foot push BRUCE's toe touched 1 cm before
             the sole, the WBC loaded the foot at once, and it bounced off the ground for 0.1 s (touch sensors
-            at zero from 3.34 to 3.46 s) and the robot fell (docs/walking_diagnosis.md).
+            at zero from 3.34 to 3.46 s) and the robot fell (docs/walking_diagnosis.md). Default 1 (off): over the
+            swing-push cells it measured within one or two cells of the previous rule, and on boards the
+            narrower ``edge_contact_height`` rule is what the 2 cm measurements support (requiring both points
+            at every touchdown there lost steps down from a board: docs/terrain_diagnosis.md).
         touchdown_grace: ``early_touchdown_points`` apply until this long after the planned duration [s]; later
             (a foot rocking on a board edge), ``touchdown_min_points`` end the step, until the timeout.
         stand_dcm_margin: after :meth:`BipedController.stop_walking`, the gait stands at a touchdown once the
@@ -195,7 +198,10 @@ class ControllerConfig:
             ``"standard"`` has no estimate and no feed-forward. The DCM-drift estimate (``drift``) then learns
             only what ``u_f`` does not explain. A point-foot LIPM stepping within the planner's bounds and the
             1.2 m/s swing reach survives 10 N forward for 0.7 s at 0 of 6 onsets without it and 6 of 6 with
-            it and a 4 cm CoP range (benchmarks/lipm_push_edge.py).
+            it and a 3 cm CoP range (benchmarks/lipm_push_edge.py). Off by default: on BRUCE it took the torso
+            cases of the battery from 0 to 1 of 16 (com, proposed) but the swing-push grid from 52 to 48 of 60
+            (proposed): a swing-foot push ends at touchdown and the 20 rad/s estimate still leans the next
+            footholds into it (docs/walking_diagnosis.md, section 9).
         force_feedforward_margin: margin inside the foot's contact points for the CoP part ``a`` [m].
         force_feedforward_limit: bound on each heading-frame component of ``u_f`` [m] (0.15 m: 18 N on BRUCE).
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
@@ -212,7 +218,7 @@ class ControllerConfig:
     edge_contact_height: float = 0.005
     stand_dcm_margin: float = 0.04
     touchdown_min_points: int = 1
-    early_touchdown_points: int | None = None
+    early_touchdown_points: int | None = 1
     touchdown_grace: float = 0.0
     start_shift_time: float = 0.3
     start_shift_offset: float = 0.031
@@ -229,7 +235,7 @@ class ControllerConfig:
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
     stance_from_switches: bool = False
-    force_feedforward: bool = True
+    force_feedforward: bool = False
     force_feedforward_margin: float = 0.01
     force_feedforward_limit: float = 0.15
     swing_target_ground: str = "lower"
@@ -293,6 +299,7 @@ class BipedController:
             self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer, jit=jit)
         #: the planner's force feed-forward ``u_f`` (world x, y) [m] (``config.force_feedforward``)
         self.force_shift = (0.0, 0.0)
+        self._lift_off_xy: tuple[float, float] | None = None  # the swing foot's lift-off point (world x, y)
         self._f_plan: tuple[float, float] | None = None  # the CoM-wrench observer's force (world x, y) [N]
         self._f_comp = (0.0, 0.0)  # the force the CoM task compensates (world x, y) [N]
         self._ff_k = 1.0 / (robot.mass * self.omega**2)
@@ -395,6 +402,7 @@ class BipedController:
         g.stance_anchor[2] = float(robot.point_pos[idx, 2].min()) if touched else ground_z
         g.target = self._foot_center(sw)[:2].copy()
         g.target_yaw = self._foot_yaw(sw)
+        self._lift_off_xy = (float(g.target[0]), float(g.target[1]))
         self.planner.set_swing_origin(g.target)  # the lift-off point bounds the foot's reach
         if tuple(self.config.wbc.swing_rows) == _DEFAULT_SWING_ROWS:
             # Toe x, y, z and heel y, z see the foot's yaw only while the foot points along x: towards +-90 deg of
@@ -575,10 +583,20 @@ class BipedController:
         xi_y = float(com[1]) + float(vcom[1]) / self.omega
         anchor = g.stance_anchor
         fx, fy = self._force_feedforward()
-        # the drift estimate learns what the feed-forward does not explain: the residual about p - u_f
-        ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]) - fx, float(anchor[1]) - fy)
+        # The drift estimate learns what the planner's model does not explain: the residual about p - u_f - u_k,
+        # u_k the constant shift whose DCM effect over the step equals the swing term kappa (p_1 - o).
+        kx = ky = 0.0
+        kappa = cfg.planner.swing_dcm_gain
+        if kappa > 0.0 and self._lift_off_xy is not None:
+            e1 = math.exp(self.omega * max(g.T, cfg.dt)) - 1.0
+            kx = kappa * (float(g.target[0]) - self._lift_off_xy[0]) / e1
+            ky = kappa * (float(g.target[1]) - self._lift_off_xy[1]) / e1
+        ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]) - fx - kx, float(anchor[1]) - fy - ky)
         ux, uy = ux + fx, uy + fy
         tp = time.perf_counter()
+        if kappa > 0.0:  # the rest of the swing (planner.swing_dcm_gain)
+            sw_pts = robot.point_pos[robot.foot_point_index[0 if g.swing_side == "right" else 1]]
+            self.planner.set_swing_position(sw_pts[:, :2].mean(axis=0))
         if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
             # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
             # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.

@@ -54,6 +54,14 @@ class PlannerConfig:
             speed up to which BRUCE's foot lands within 2 cm of its target; at 1.5-2 m/s it lags 8-14 cm and
             the step ends (touchdown or timeout) with the foot far short of the foothold, the fall mechanism
             of the torso pushes (docs/walking_diagnosis.md). ``inf`` disables it (the paper's bounds only).
+        swing_dcm_gain: the swing leg's push on the DCM, ``kappa`` [-]: the planner's first-step constraint
+            becomes ``xi_T = p_0 + (xi - p_0) e^{omega (T - t_0)} + kappa (p_1 - o)`` with ``o`` the swing foot's
+            lift-off point (:meth:`DCMStepPlanner.set_swing_origin`; no effect without one). Not in the paper,
+            whose LIPM has massless legs: on BRUCE (legs 31 % of the mass, line feet) the WBC pays for a fast
+            swing's angular momentum with a ground force along the swing (fx = +17.5 N in a forward recovery
+            step), and over unpushed steps the DCM at touchdown exceeds eq 21's prediction by ``0.165 D`` plus a
+            constant (R^2 = 0.86 sagittally, 110 steps in place and at 0.2-0.4 m/s; ``D`` the swing distance;
+            docs/walking_diagnosis.md). 0 is the paper's planner.
         weight_offset: diagonal of ``W_b``, the DCM-offset weight (section 4.1: diag(100, 100)).
         weight_step: diagonal of ``W_l``, the step-length weight (section 4.1: diag(1, 1)).
         weight_eta: ``w_eta``, the step-timing weight on ``(eta - e^{omega T_nom})^2`` (section 4.1: 0.1).
@@ -74,6 +82,7 @@ class PlannerConfig:
     step_y_max: float = 0.20
     max_yaw_step: float = 0.25
     swing_speed: float = 1.2
+    swing_dcm_gain: float = 0.0
     weight_offset: tuple[float, float] = (100.0, 100.0)
     weight_step: tuple[float, float] = (1.0, 1.0)
     weight_eta: float = 0.1
@@ -106,6 +115,8 @@ class PlannerConfig:
             if len(val) != 2 or not all(math.isfinite(float(w)) and float(w) > 0.0 for w in val):
                 raise InputError(f"{name}={val} but must be two finite weights > 0")
         _positive("weight_eta", self.weight_eta)
+        if not (math.isfinite(self.swing_dcm_gain) and 0.0 <= self.swing_dcm_gain < 1.0):
+            raise InputError(f"swing_dcm_gain={self.swing_dcm_gain} but must lie in [0, 1)")
 
     @property
     def omega(self) -> float:

@@ -171,6 +171,7 @@ class DCMStepPlanner:
         self._t_max = float(cfg.t_max)
         self._h_first = (0.0, 0.0, 0.0, 0.0)  # the first step's kinematic bounds as built (h[:4])
         self._swing_origin: tuple[float, float] | None = None
+        self._swing_now: tuple[float, float] | None = None
         self._T_ref = float(cfg.step_duration)
         self._jit = use_jit(jit)
         if self._jit:
@@ -419,7 +420,17 @@ class DCMStepPlanner:
         least ``t_min``. Both the NumPy and the compiled path apply it (in Python, to the QP's ``h``).
         """
         self._swing_origin = None if origin is None else (float(origin[0]), float(origin[1]))
+        self._swing_now = self._swing_origin
         self._T_ref = float(self.config.step_duration)
+
+    def set_swing_position(self, position) -> None:
+        """The swing foot's present horizontal position (world ``(x, y)`` [m]) for ``config.swing_dcm_gain``.
+
+        The swing term of the first-step constraint covers the rest of the swing, ``kappa (p_1 - o)`` with
+        ``o`` this position (the part already swung is in the measured DCM); until it is given, ``o`` is the
+        lift-off point of :meth:`set_swing_origin`.
+        """
+        self._swing_now = None if position is None else (float(position[0]), float(position[1]))
 
     def _apply_reach(self, p0x: float, p0y: float, yaw: float) -> None:
         """Write the first step's bounds (rows 0-3 of ``h``): the kinematic limits cut by the swing reach."""
@@ -427,14 +438,28 @@ class DCMStepPlanner:
         x_lo, y_lo = -nx_lo, -ny_lo
         origin = self._swing_origin
         reach = self.config.swing_speed * max(self._T_ref, self._t_min)
-        if origin is not None and math.isfinite(reach):
+        ox = oy = 0.0
+        if origin is not None:
             c, s = math.cos(yaw), math.sin(yaw)
             dx, dy = origin[0] - p0x, origin[1] - p0y
             ox, oy = c * dx + s * dy, -s * dx + c * dy  # lift-off point in the stance heading frame
+        if origin is not None and math.isfinite(reach):
             x_lo, x_hi = _cut(x_lo, x_hi, ox - reach, ox + reach)
             y_lo, y_hi = _cut(y_lo, y_hi, oy - reach, oy + reach)
         h = self.qp.h
         h[0], h[1], h[2], h[3] = x_hi, y_hi, -x_lo, -y_lo
+        # The swing leg's push on the DCM (config.swing_dcm_gain): (1 - kappa) p_1 + b_1 - b_0 eta = -kappa o.
+        kappa = self.config.swing_dcm_gain
+        A, b = self.qp.A, self.qp.b
+        now = self._swing_now
+        if kappa > 0.0 and now is not None:
+            c, s = math.cos(yaw), math.sin(yaw)
+            dx, dy = now[0] - p0x, now[1] - p0y
+            A[0, 0] = A[1, 1] = 1.0 - kappa
+            b[0], b[1] = -kappa * (c * dx + s * dy), -kappa * (-s * dx + c * dy)
+        elif kappa > 0.0:
+            A[0, 0] = A[1, 1] = 1.0
+            b[0] = b[1] = 0.0
 
     def _solution_or_fallback(self, res, frame: tuple, eta_lo: float, eta_hi: float) -> np.ndarray:
         """The QP's solution, or on failure a fallback plan.
