@@ -7,7 +7,8 @@ fell on its sensors"), or a truth run with a change of the push:
   ``noaccelbias``, ``nonoise``, ``noswitch`` (ideal switches), ``nobounce``, ``bounce=S``, ``debounce=S``,
   ``noswdelay``, ``nodelay`` (no actuation delay), ``nofixture`` (gyro bias from the in-loop standing window),
   ``noavg`` (one IMU sample per tick instead of the mean of the 1 kHz samples), ``settle=S``
-  (``velocity_settle``), ``psettle=S`` (``pattern_settle``);
+  (``velocity_settle``), ``psettle=S`` (``pattern_settle``), ``kf.NAME=X`` (a ``BaseKalmanFilterConfig`` field,
+  e.g. ``kf.accel_noise=0.5``);
 * hybrids ``H_pos`` (``H_posz``, ``H_posxy``), ``H_vel``, ``H_ori``, ``H_joint``: the controller gets simulator
   truth for that part of the state and the estimate for the rest;
 * ``truth``, ``F=N`` (swing push of N newton), ``T=N`` (torso push of -N newton), ``onset=S``.
@@ -66,6 +67,7 @@ def _config(kind: str, controller: str, seed: int, variant: str):
     noise = SensorNoiseConfig(seed=seed)
     kw: dict = {"estimator": "kf"}
     est: dict = {}
+    kf_kw: dict = {}
     hybrid: set[str] = set()
     for v in filter(None, variant.split("+")):
         name, _, val = v.partition("=")
@@ -109,6 +111,10 @@ def _config(kind: str, controller: str, seed: int, variant: str):
             est["velocity_settle"] = float(val)
         elif name == "psettle":
             est["pattern_settle"] = float(val)
+        elif name == "vminsw":
+            est["velocity_min_switches"] = int(val)
+        elif name.startswith("kf."):
+            kf_kw[name[3:]] = float(val)
         elif name == "F":
             cfg = with_push(cfg, force=(float(val), 0.0, 0.0))
         elif name == "T":
@@ -119,7 +125,11 @@ def _config(kind: str, controller: str, seed: int, variant: str):
             hybrid.add(name[2:])
         else:
             raise SystemExit(f"unknown variant {v!r}")
-    ecfg = StateEstimatorConfig(**est) if est else None
+    if kf_kw:
+        from momentum_wbc.estimation import BaseKalmanFilterConfig
+
+        est["kf"] = BaseKalmanFilterConfig(**kf_kw)
+    ecfg = StateEstimatorConfig(**est) if (est or kf_kw) else None
     cfg = dataclasses.replace(cfg, sensor_noise=noise, estimator_config=ecfg, **kw)
     return cfg, hybrid
 
@@ -245,13 +255,18 @@ def plot(args) -> None:
 
 
 def record(args) -> None:
-    """Open loop: the controller on truth, the estimator observing; save readings, schedules and truth per tick."""
+    """Save readings, schedules and truth per tick of one run.
+
+    Open loop (default): the controller on truth, the estimator observing. ``--closed-loop``: the controller on
+    the estimate (the run of ``run`` with ``args.variant``), e.g. to replay a falling run's readings into other
+    estimator configurations.
+    """
     import pickle
 
     import momentum_wbc.sim.scenarios as sc
     from momentum_wbc.sim.scenarios import run_scenario
 
-    cfg, _ = _config(args.kind, args.controller, args.seed, "default")
+    cfg, _ = _config(args.kind, args.controller, args.seed, args.variant)
     rec: dict = {"readings": [], "stance": [], "q": [], "v": []}
     holder: dict = {}
     _capture_plant(holder)
@@ -263,13 +278,15 @@ def record(args) -> None:
             return super().reset(q, *a, **kw)
 
         def update(self, reading, stance=None):
-            super().update(reading, stance)
+            q, v = super().update(reading, stance)
             qt, vt = holder["plant"].state()
             rec["readings"].append(reading)
             rec["stance"].append(np.array(stance))
             rec["q"].append(qt)
             rec["v"].append(vt)
-            return qt, vt  # the controller gets truth
+            return (q, v) if closed else (qt, vt)  # open loop: the controller gets truth
+
+    closed = args.closed_loop
 
     sc.StateEstimator = Recorder
     res = run_scenario(cfg)
@@ -328,6 +345,8 @@ def main(argv=None) -> int:
         p.add_argument("controller")
         p.add_argument("seed", type=int)
         p.add_argument("out")
+        p.add_argument("--variant", default="default", help="variants as for a run ('+'-joined)")
+        p.add_argument("--closed-loop", action="store_true", help="the controller on the estimate, not on truth")
         record(p.parse_args(argv))
     elif argv and argv[0] == "replay":
         p = argparse.ArgumentParser()

@@ -480,6 +480,76 @@ def test_velocity_settle_drops_the_landing_foot_velocity():
     assert [bool(x) for x in rejected] == [False] * 4 + [True] * 15 + [False] * 6
 
 
+@pytest.mark.parametrize("jit", [False, True])
+def test_a_foot_on_one_switch_gives_no_velocity_row(bruce, jit):
+    """``velocity_min_switches`` (2): a stance foot on its heel (or toe) switch alone is a position contact only.
+
+    Issue 14 (2026-12-17): after the swing push the stance feet of the walker rock on one edge, and the pressed
+    point of a foot on one switch slides at a median 63 mm/s (p90 259 mm/s; 11 mm/s before the push), under the
+    chi-square gate; fused, it pulled the base velocity by 0.1-0.2 m/s (docs/estimation.md, "The estimator under
+    the swing push"). Here the right leg's knee turns at 0.5 rad/s (the foot moves relative to the base), the IMU
+    says the base is still: with one pressed switch the velocity row is dropped and the estimate stays still;
+    with ``velocity_min_switches=1`` (before the fix) it follows the leg.
+    """
+    if jit:
+        pytest.importorskip("numba")
+    q0 = bruce.stand_configuration()
+    R0 = quat_xyzw_to_matrix(q0[3:7])
+    qd = np.zeros(bruce.nj)
+    qd[bruce.joint_names.index("knee_pitch_r")] = 0.5
+    heel_only = np.array([False, True, False, False])
+    reading = SensorReading(ImuReading(np.zeros(3), R0.T @ np.array([0.0, 0.0, G])), EncoderReading(q0[7:], qd),
+                            heel_only)  # fmt: skip
+    speeds = {}
+    for vmin in (None, 1):  # the default, and the rule off
+        extra = {} if vmin is None else {"velocity_min_switches": vmin}
+        cfg = StateEstimatorConfig(gyro_calibration_time=0.0, velocity_settle=0.0, **extra)
+        est = StateEstimator(LegKinematics(bruce), cfg, jit=jit)
+        est.reset(q0, gyro_bias=np.zeros(3))
+        for _ in range(100):
+            est.update(reading, [True, False])
+        assert est.contact.tolist() == [True, False]
+        speeds[vmin] = float(np.linalg.norm(est.velocity_world))
+        assert est.kf.velocity_rejected[0] == (vmin is None)
+    assert speeds[None] < 1e-3
+    assert speeds[1] > 0.02
+
+
+def test_a_short_slide_of_the_stance_foot_moves_the_velocity_little():
+    """The prediction noise ``accel_noise`` (0.05 m/s^2 sqrt(s)) lets the IMU carry the velocity through a slip.
+
+    A stance foot on both switches slides at 0.2 m/s for 30 ms (under the chi-square gate: d^2 about 6), the IMU
+    says the base is still. Measured 2026-12-17: the velocity estimate moves by at most 0.084 m/s with the default,
+    0.199 m/s with the previous ``accel_noise=0.5`` (which follows the leg within 10 ms). The IMU's real
+    prediction error on BRUCE is about 1 mm/s over 0.1 s (docs/estimation.md, "The estimator under the swing
+    push"); 0.5 m/s^2 sqrt(s) claimed 0.16 m/s.
+    """
+    peaks = {}
+    for accel_noise in (None, 0.5):
+        kin = ScriptedKinematics()
+        r0 = np.array([[0.05, -0.07, -0.42], [-0.035, -0.07, -0.42], [0.05, 0.07, -0.42], [-0.035, 0.07, -0.42]])
+        kin.r[:] = r0
+        kf = BaseKalmanFilterConfig() if accel_noise is None else BaseKalmanFilterConfig(accel_noise=accel_noise)
+        est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0, kf=kf))
+        q0 = np.zeros(8)
+        q0[2], q0[6] = 0.42, 1.0
+        est.reset(q0)
+        imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+        reading = SensorReading(imu, EncoderReading(np.zeros(1), np.zeros(1)), np.array([True, True, False, False]))
+        for _ in range(150):  # past the debounce and the touchdown settling
+            est.update(reading, [True, False])
+        peak = 0.0
+        for k in range(15):
+            kin.r[:2, 0] = r0[:2, 0] + 0.2 * 0.002 * (k + 1)
+            kin.r_dot[:2, 0] = 0.2
+            est.update(reading, [True, False])
+            assert not est.kf.velocity_rejected[0]
+            peak = max(peak, abs(float(est.velocity_world[0])))
+        peaks[accel_noise] = peak
+    assert peaks[None] < 0.12
+    assert peaks[0.5] > 0.15
+
+
 def test_hold_contact_keeps_the_previous_stance_foot_while_pressed():
     """hold_contact: the old stance foot stays a contact after the gait switch, until its switches release."""
     kin = ScriptedKinematics()

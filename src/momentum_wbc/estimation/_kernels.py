@@ -47,8 +47,9 @@ S_SIZE = 23
 (
     C_DT, C_KP, C_KI, C_GATE, C_GO, C_MAXB, C_CALKP, C_GKF, C_QA, C_QB, C_QC, C_VARP, C_VARV, C_VGATE,
     C_DEBOUNCE, C_SETTLE, C_MINSW, C_USESW, C_USEGAIT, C_AIDED, C_ACAL, C_ACALVAR, C_VSETTLE, C_PSETTLE,
-) = range(24)  # fmt: skip
-C_SIZE = 24
+    C_VMINSW,
+) = range(25)  # fmt: skip
+C_SIZE = 25
 
 # layout of the integer flags f (outputs)
 F_CORRECTED, F_VREJ0, F_VREJ1, F_M, F_CALIB_DONE = range(5)
@@ -339,6 +340,9 @@ def estimator_update(
                 contact[foot] = False
             # touchdown settling: the landing foot slides and rolls for tens of ms, no velocity row yet
             vel_ok[foot] = s[S_PRESSED + foot] >= c[C_DEBOUNCE] + c[C_VSETTLE] - 1e-9
+        if use_sw and n_pressed < c[C_VMINSW]:
+            # a foot on fewer switches (one edge: heel or toe only) rolls and slides, no velocity row
+            vel_ok[foot] = False
     # measured points: rel_pos = R (W r), vel_meas = -R (W r_dot), per foot
     rel = np.zeros((2, 3))
     vel = np.zeros((2, 3))

@@ -89,7 +89,7 @@ class BaseKalmanFilterConfig:
         gravity: ``g`` [m/s^2].
     """
 
-    accel_noise: float = 0.5
+    accel_noise: float = 0.05
     bias_noise: float = 1e-3
     contact_noise: float = 2e-3
     kinematics_position_noise: float = 3e-3

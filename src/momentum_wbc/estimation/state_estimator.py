@@ -121,6 +121,7 @@ class StateEstimatorConfig:
     contact_debounce: float = 0.01
     velocity_settle: float = 0.08
     pattern_settle: float = 0.0
+    velocity_min_switches: int = 2
     hold_contact: bool = False
     settle_vertical: bool = False
     calibration_settle: float = 0.1
@@ -146,6 +147,8 @@ class StateEstimatorConfig:
             raise InputError(f"pattern_settle={self.pattern_settle} must be finite and >= 0")
         if not (math.isfinite(self.velocity_settle) and self.velocity_settle >= 0):
             raise InputError(f"velocity_settle={self.velocity_settle} must be finite and >= 0")
+        if int(self.velocity_min_switches) < 1:
+            raise InputError(f"velocity_min_switches={self.velocity_min_switches} but must be >= 1")
         if int(self.min_switches) < 1:
             raise InputError(f"min_switches={self.min_switches} but must be >= 1")
 
@@ -227,6 +230,7 @@ class StateEstimator:
         c[_k.C_USESW], c[_k.C_USEGAIT], c[_k.C_AIDED] = cfg.use_switches, cfg.use_gait, cfg.aided_gravity
         c[_k.C_ACAL], c[_k.C_ACALVAR] = cfg.accel_calibration, cfg.accel_calibration_std**2
         c[_k.C_VSETTLE], c[_k.C_PSETTLE] = cfg.velocity_settle, cfg.pattern_settle
+        c[_k.C_VMINSW] = cfg.velocity_min_switches
 
     def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
         """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
@@ -367,6 +371,14 @@ class StateEstimator:
                 or (contact[1] and self._pressed_for[1] < cfg.contact_debounce - 1e-9)
             ):
                 contact = contact & (np.array(self._pressed_for) >= cfg.contact_debounce - 1e-9)
+        if cfg.use_switches and cfg.velocity_min_switches > 1:
+            # a foot on fewer pressed switches (heel or toe only) rolls on its edge: no velocity row
+            n_sw = self._pressed_count(switches)
+            ok = [True, True] if vel_ok is None else list(vel_ok)
+            for foot in range(N_FEET):
+                if n_sw[foot] < cfg.velocity_min_switches:
+                    ok[foot] = False
+            vel_ok = (ok[0], ok[1])
         pts = W @ r
         rel_pos = pts @ R.T
         vel_meas = (W @ r_dot) @ -R.T
@@ -448,6 +460,10 @@ class StateEstimator:
             kf.P[:, 6:9] = 0.0
             kf.P[6:9, 6:9] = cfg.accel_calibration_std**2 * np.eye(3)
             self._bias_anchored = True
+
+    def _pressed_count(self, switches: np.ndarray) -> tuple[int, int]:
+        """Per foot, the number of its pressed switches."""
+        return tuple(int(np.count_nonzero(switches[idx])) for idx in self.foot_point_index)
 
     def _pressed_model(self, switches: np.ndarray) -> tuple[bool, bool]:
         """Per foot, whether at least ``min_switches`` of its switches are pressed (cached per pattern)."""
