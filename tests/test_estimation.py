@@ -935,13 +935,13 @@ def _estimate_errors(log, t0=1.0, t1=3.0):
 def test_swing_push_with_the_estimator_over_noise_seeds():
     """Swing-push (5 N forward on the right swing foot) with the estimator in the loop, noise seeds 0-3.
 
-    Asserted, because it holds with margin in every seed: before the push (1-3 s) the base velocity RMS error is
-    below 0.045 m/s and the roll/pitch RMS error below 3 mrad (measured 2026-12-17, seeds 0-3: 0.026-0.036 m/s,
-    0.8-2.1 mrad; docs/estimation.md, "Results"). Not asserted: any
-    controller's survival or their order. On truth the proposed controller walks at 5 N and falls at 5.25 N, and
-    with the estimator the outcomes change from seed to seed for every controller (measured 2026-12-17: standard
-    walks in seed 0 and falls in 1-3, where truth falls); the test logs them. (This replaces
-    ``test_swing_push_ordering_with_the_estimator``, whose ordering held at its seed by chance.)
+    Asserted, because each holds with margin in every seed (measured 2026-12-17 on the estimator with
+    ``velocity_min_switches=2`` and ``accel_noise=0.05``; docs/estimation.md, "The estimator under the swing
+    push"): the proposed controller walks the 8 s (it also walks a 6 N push in all four seeds; on truth it falls
+    at 8 N); before the push (1-3 s) the base velocity RMS error is below 0.012 m/s (measured 0.0070-0.0073 m/s;
+    0.0152-0.0156 m/s in seeds 0-2 with the estimator before that change) and the roll/pitch RMS error below
+    3 mrad (1.0-1.7 mrad); from the push to the end (t >= 3 s) the velocity RMS error is below 0.03 m/s (0.009-0.015
+    m/s; before the change the runs of seeds 1-3 fell with 0.05-0.11 m/s). Not asserted: the baselines' outcomes.
     """
     from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
     from momentum_wbc.sim.sensors import SensorNoiseConfig
@@ -950,7 +950,11 @@ def test_swing_push_with_the_estimator_over_noise_seeds():
         res = run_scenario(scenario_defaults("swing-push", controller="proposed", estimator="kf",
                                              sensor_noise=SensorNoiseConfig(seed=seed)))  # fmt: skip
         vel, tilt = _estimate_errors(res.log)
-        LOGGER.info("swing-push kf seed %d: fell=%s at %s, velocity RMS %.4f m/s, tilt RMS %.2f mrad (1-3 s)",
-                    seed, res.summary["fell"], res.summary["fall_time_s"], vel, 1e3 * tilt)  # fmt: skip
-        assert vel < 0.045, seed
+        vel_after, _ = _estimate_errors(res.log, 3.0, float("inf"))
+        LOGGER.info("swing-push kf seed %d: fell=%s at %s, velocity RMS %.4f m/s, tilt RMS %.2f mrad (1-3 s), "
+                    "velocity RMS %.4f m/s (3 s to the end)", seed, res.summary["fell"], res.summary["fall_time_s"],
+                    vel, 1e3 * tilt, vel_after)  # fmt: skip
+        assert not res.summary["fell"], seed
+        assert vel < 0.012, seed
         assert tilt < 3e-3, seed
+        assert vel_after < 0.03, seed
