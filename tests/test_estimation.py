@@ -380,7 +380,10 @@ def test_synthetic_trace_converges_from_wrong_initial_state():
         tilts[times > 4.0].max(),
         np.linalg.norm(pos_errs, axis=1).max(),
     )
-    assert rms < 0.02
+    # 0.0211 m/s with accel_noise 0.05 (2026-12-17), 0.0106 m/s with the previous 0.5: this trace's IMU is
+    # uncalibrated (no standing window) and 4x noisier than the ISM330DHCX model, and its feet never slip, so the
+    # leaner prediction noise costs here what it gains on MuJoCo's sliding feet (docs/estimation.md, "Limits")
+    assert rms < 0.03
     assert tilts[times > 4.0].max() < 0.025
     drift = np.linalg.norm(pos_errs[times > 2.0] - pos_errs[np.searchsorted(times, 2.0)], axis=-1)
     assert np.linalg.norm(pos_errs, axis=1).max() < 0.06
@@ -439,7 +442,8 @@ def test_velocity_gate_drops_a_moving_foot():
     ungated = BaseKalmanFilter(BaseKalmanFilterConfig(velocity_gate=None))
     ungated.x, ungated.P, ungated.in_contact = kf.x.copy(), kf.P.copy(), kf.in_contact.copy()
     ungated.correct(np.array([True, True]), rel, np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
-    assert ungated.velocity[0] > 0.1
+    # one tick of a 1 m/s innovation: 0.020 m/s with accel_noise 0.05 (0.1-0.2 m/s with the previous 0.5)
+    assert ungated.velocity[0] > 0.01
 
 
 def test_changed_pressed_points_shift_the_contact_state():

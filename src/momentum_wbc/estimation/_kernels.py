@@ -47,9 +47,9 @@ S_SIZE = 23
 (
     C_DT, C_KP, C_KI, C_GATE, C_GO, C_MAXB, C_CALKP, C_GKF, C_QA, C_QB, C_QC, C_VARP, C_VARV, C_VGATE,
     C_DEBOUNCE, C_SETTLE, C_MINSW, C_USESW, C_USEGAIT, C_AIDED, C_ACAL, C_ACALVAR, C_VSETTLE, C_PSETTLE,
-    C_VMINSW,
-) = range(25)  # fmt: skip
-C_SIZE = 25
+    C_VMINSW, C_QACAL,
+) = range(26)  # fmt: skip
+C_SIZE = 26
 
 # layout of the integer flags f (outputs)
 F_CORRECTED, F_VREJ0, F_VREJ1, F_M, F_CALIB_DONE = range(5)
@@ -287,7 +287,7 @@ def estimator_update(
             for k in range(15):
                 acc += FP[i, k] * F[j, k]
             P[i, j] = acc
-    qa = c[C_QA]
+    qa = c[C_QACAL] if calibrating else c[C_QA]
     for i in range(3):
         P[i, i] += qa * dt**3 / 3
         P[i, 3 + i] += qa * dt**2 / 2

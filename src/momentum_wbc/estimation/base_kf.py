@@ -78,7 +78,11 @@ class BaseKalmanFilterConfig:
 
     Attributes:
         accel_noise: white acceleration noise density of the prediction ``sqrt(q_a)`` [m/s^2 sqrt(s)]:
-            accelerometer noise plus what the constant-acceleration model misses (impacts).
+            accelerometer noise plus what the constant-acceleration model misses (tilt error times g, impacts).
+            0.05 since 2026-12-17 (0.5 before): the IMU prediction's velocity error measured on BRUCE in MuJoCo is
+            about 1 mm/s over 0.1 s and 5 mm/s over 0.5 s (an equivalent 0.001-0.007); with 0.5 the filter
+            followed every sliding stance foot within about 7 ms (docs/estimation.md, "The estimator under the
+            swing push").
         bias_noise: random-walk density of the accelerometer bias [m/s^2/sqrt(s)].
         contact_noise: random-walk density of a stance contact (slip) [m/sqrt(s)].
         kinematics_position_noise: std of ``z_p`` per axis [m] (encoders, model, orientation error x leg).
@@ -203,14 +207,14 @@ class BaseKalmanFilter:
         self.in_contact[:] = False
 
     # ------------------------------------------------------------------ prediction
-    def _process_noise(self, dt: float) -> np.ndarray:
-        """``Q`` for a step ``dt`` and the current stance feet (cached)."""
-        key = (dt, bool(self.in_contact[0]), bool(self.in_contact[1]))
+    def _process_noise(self, dt: float, accel_noise: float | None = None) -> np.ndarray:
+        """``Q`` for a step ``dt``, the current stance feet and ``accel_noise`` (None: the config's) (cached)."""
+        key = (dt, bool(self.in_contact[0]), bool(self.in_contact[1]), accel_noise)
         Q = self._q_cache.get(key)
         if Q is None:
             cfg = self.config
             Q = np.zeros((N_STATES, N_STATES))
-            qa = cfg.accel_noise**2
+            qa = (cfg.accel_noise if accel_noise is None else accel_noise) ** 2
             eye = np.eye(3)
             Q[P_IDX, P_IDX] = qa * dt**3 / 3 * eye
             Q[P_IDX, V_IDX] = Q[V_IDX, P_IDX] = qa * dt**2 / 2 * eye
@@ -223,13 +227,14 @@ class BaseKalmanFilter:
             self._q_cache[key] = Q
         return Q
 
-    def predict(self, R: np.ndarray, accel, dt: float) -> None:
+    def predict(self, R: np.ndarray, accel, dt: float, accel_noise: float | None = None) -> None:
         """Propagate with the accelerometer (module docstring, prediction).
 
         Args:
             R: base orientation, base to world (3 x 3).
             accel: specific force, base frame [m/s^2] (3).
             dt: step [s].
+            accel_noise: prediction noise density for this step [m/s^2 sqrt(s)] (None: ``config.accel_noise``).
         """
         if not (dt > 0.0 and math.isfinite(dt)):
             raise InputError(f"dt={dt} but must be finite and > 0")
@@ -242,7 +247,7 @@ class BaseKalmanFilter:
         F[P_IDX, B_IDX] = -0.5 * dt * dt * R
         F[V_IDX, B_IDX] = -dt * R
         P = F @ self.P @ F.T
-        P += self._process_noise(dt)
+        P += self._process_noise(dt, accel_noise)
         self.P = P
 
     # ------------------------------------------------------------------ correction

@@ -108,6 +108,16 @@ class StateEstimatorConfig:
             it the bias and a tilt error of ``b_a / g`` cannot be told apart while walking (the attitude filter
             would level itself on the biased accelerometer).
         accel_calibration_std: std of that bias estimate, its initial covariance in the filter [m/s^2].
+        calibration_accel_noise: the filter's prediction noise density during that window [m/s^2 sqrt(s)] (in
+            place of ``kf.accel_noise``): high, so that the filter's velocity follows the legs (the base's real
+            sway) and its velocity change, subtracted from the accelerometer mean, is the base's. With the walking
+            value (0.05) the velocity lags the legs by about ``b_a`` times 70 ms, and the bias came out 6 mm/s^2
+            off on a still stand (``test_given_gyro_bias_is_kept_and_the_accelerometer_calibrated``; 2026-12-17).
+        velocity_min_switches: with ``use_switches``, a stance foot gives its velocity row only while at least
+            this many of its switches are pressed (its position row from ``min_switches`` on): a foot on its heel
+            or toe switch alone rocks on that edge, and after the swing push its pressed point slides at a median
+            63 mm/s (p90 259 mm/s), under the chi-square gate (docs/estimation.md, "The estimator under the swing
+            push"; 2026-12-17). 1 disables it.
     """
 
     dt: float = 0.002
@@ -128,6 +138,7 @@ class StateEstimatorConfig:
     calibration_kp: float = 10.0
     accel_calibration: bool = True
     accel_calibration_std: float = 0.02
+    calibration_accel_noise: float = 0.5
 
     def __post_init__(self):
         check_positive(self.dt, "dt")
@@ -136,6 +147,7 @@ class StateEstimatorConfig:
         if not (self.use_switches or self.use_gait):
             raise InputError("use_switches and use_gait are both False: no contact source")
         check_positive(self.accel_calibration_std, "accel_calibration_std")
+        check_positive(self.calibration_accel_noise, "calibration_accel_noise")
         if not (0.0 <= self.calibration_settle < self.gyro_calibration_time or self.gyro_calibration_time == 0):
             raise InputError(
                 f"calibration_settle={self.calibration_settle} must be in [0, gyro_calibration_time="
@@ -230,7 +242,7 @@ class StateEstimator:
         c[_k.C_USESW], c[_k.C_USEGAIT], c[_k.C_AIDED] = cfg.use_switches, cfg.use_gait, cfg.aided_gravity
         c[_k.C_ACAL], c[_k.C_ACALVAR] = cfg.accel_calibration, cfg.accel_calibration_std**2
         c[_k.C_VSETTLE], c[_k.C_PSETTLE] = cfg.velocity_settle, cfg.pattern_settle
-        c[_k.C_VMINSW] = cfg.velocity_min_switches
+        c[_k.C_VMINSW], c[_k.C_QACAL] = cfg.velocity_min_switches, cfg.calibration_accel_noise**2
 
     def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
         """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
@@ -344,7 +356,7 @@ class StateEstimator:
             R = self.orientation.update(imu.gyro, accel, dt, accel_world)
             omega = self.orientation.omega
         self._v_prev[:] = self.kf.velocity
-        self.kf.predict(R, imu.accel, dt)
+        self.kf.predict(R, imu.accel, dt, cfg.calibration_accel_noise if calibrating else None)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
         if calibrating and accumulate and self._calib_n == 1:
             self._calib_v0 = self.kf.velocity.copy()
