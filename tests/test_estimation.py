@@ -939,13 +939,18 @@ def _estimate_errors(log, t0=1.0, t1=3.0):
 def test_swing_push_with_the_estimator_over_noise_seeds():
     """Swing-push (5 N forward on the right swing foot) with the estimator in the loop, noise seeds 0-3.
 
-    Asserted, because each holds with margin in every seed (measured 2026-12-17 on the estimator with
-    ``velocity_min_switches=2`` and ``accel_noise=0.05``; docs/estimation.md, "The estimator under the swing
-    push"): the proposed controller walks the 8 s (it also walks a 6 N push in all four seeds; on truth it falls
-    at 8 N); before the push (1-3 s) the base velocity RMS error is below 0.012 m/s (measured 0.0070-0.0073 m/s;
-    0.0152-0.0156 m/s in seeds 0-2 with the estimator before that change) and the roll/pitch RMS error below
-    3 mrad (1.0-1.7 mrad); from the push to the end (t >= 3 s) the velocity RMS error is below 0.03 m/s (0.009-0.015
-    m/s; before the change the runs of seeds 1-3 fell with 0.05-0.11 m/s). Not asserted: the baselines' outcomes.
+    Measured 2026-12-17 on the estimator with ``velocity_min_switches=2``, ``accel_noise=0.05`` and
+    ``calibration_accel_noise=0.5`` (docs/estimation.md, "The estimator under the swing push"). Asserted:
+
+    * the proposed controller walks the 8 s in every seed. The margin is thin in seed 2, which falls at 5.5 N and
+      6 N (seeds 0, 1 and 3 walk 6 N; on truth 7 N walks, 8 N falls); before the fix seeds 1-3 fell at 5 N;
+    * before the push (1-3 s) the base velocity RMS error is below 0.012 m/s (measured 0.0066-0.0070 m/s; 0.0152-
+      0.0156 m/s in seeds 0-2 with the estimator before the fix) and the roll/pitch RMS error below 3 mrad
+      (0.7-1.6 mrad);
+    * from the push to the end (t >= 3 s) the velocity RMS error is below 0.03 m/s (0.009-0.014 m/s; before the
+      fix the runs of seeds 1-3 fell with 0.05-0.11 m/s).
+
+    Not asserted: the baselines' outcomes.
     """
     from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
     from momentum_wbc.sim.sensors import SensorNoiseConfig

@@ -13,7 +13,8 @@ Pinocchio state ``(q, v)`` the controller takes instead of simulator truth:
    the filter's contact point moves by the kinematic offset between the old and the new point (an exact
    shift, no information added);
 5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot (a velocity that fails
-   the filter's chi-square gate is dropped for the tick).
+   the filter's chi-square gate is dropped for the tick, and so is the velocity of a foot still settling after
+   its touchdown, ``velocity_settle``, or pressed on fewer than ``velocity_min_switches`` switches).
 
 For ``gyro_calibration_time`` after :meth:`StateEstimator.reset` the robot is assumed to stand still on level
 ground: the tilt is locked to the ground plane seen by the legs and the IMU biases are set from the window's means
