@@ -380,7 +380,10 @@ def test_synthetic_trace_converges_from_wrong_initial_state():
         tilts[times > 4.0].max(),
         np.linalg.norm(pos_errs, axis=1).max(),
     )
-    assert rms < 0.02
+    # 0.0211 m/s with accel_noise 0.05 (2026-12-17), 0.0106 m/s with the previous 0.5: this trace's IMU is
+    # uncalibrated (no standing window) and 4x noisier than the ISM330DHCX model, and its feet never slip, so the
+    # leaner prediction noise costs here what it gains on MuJoCo's sliding feet (docs/estimation.md, "Limits")
+    assert rms < 0.03
     assert tilts[times > 4.0].max() < 0.025
     drift = np.linalg.norm(pos_errs[times > 2.0] - pos_errs[np.searchsorted(times, 2.0)], axis=-1)
     assert np.linalg.norm(pos_errs, axis=1).max() < 0.06
@@ -439,7 +442,8 @@ def test_velocity_gate_drops_a_moving_foot():
     ungated = BaseKalmanFilter(BaseKalmanFilterConfig(velocity_gate=None))
     ungated.x, ungated.P, ungated.in_contact = kf.x.copy(), kf.P.copy(), kf.in_contact.copy()
     ungated.correct(np.array([True, True]), rel, np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
-    assert ungated.velocity[0] > 0.1
+    # one tick of a 1 m/s innovation: 0.020 m/s with accel_noise 0.05 (0.1-0.2 m/s with the previous 0.5)
+    assert ungated.velocity[0] > 0.01
 
 
 def test_changed_pressed_points_shift_the_contact_state():
@@ -478,6 +482,76 @@ def test_velocity_settle_drops_the_landing_foot_velocity():
         rejected.append(bool(est.contact[0] and est.kf.velocity_rejected[0]))
     # contact from the 5th tick (10 ms), velocity from the 20th (10 + 30 ms)
     assert [bool(x) for x in rejected] == [False] * 4 + [True] * 15 + [False] * 6
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_a_foot_on_one_switch_gives_no_velocity_row(bruce, jit):
+    """``velocity_min_switches`` (2): a stance foot on its heel (or toe) switch alone is a position contact only.
+
+    Issue 14 (2026-12-17): after the swing push the stance feet of the walker rock on one edge, and the pressed
+    point of a foot on one switch slides at a median 63 mm/s (p90 259 mm/s; 11 mm/s before the push), under the
+    chi-square gate; fused, it pulled the base velocity by 0.1-0.2 m/s (docs/estimation.md, "The estimator under
+    the swing push"). Here the right leg's knee turns at 0.5 rad/s (the foot moves relative to the base), the IMU
+    says the base is still: with one pressed switch the velocity row is dropped and the estimate stays still;
+    with ``velocity_min_switches=1`` (before the fix) it follows the leg.
+    """
+    if jit:
+        pytest.importorskip("numba")
+    q0 = bruce.stand_configuration()
+    R0 = quat_xyzw_to_matrix(q0[3:7])
+    qd = np.zeros(bruce.nj)
+    qd[bruce.joint_names.index("knee_pitch_r")] = 0.5
+    heel_only = np.array([False, True, False, False])
+    reading = SensorReading(ImuReading(np.zeros(3), R0.T @ np.array([0.0, 0.0, G])), EncoderReading(q0[7:], qd),
+                            heel_only)  # fmt: skip
+    speeds = {}
+    for vmin in (None, 1):  # the default, and the rule off
+        extra = {} if vmin is None else {"velocity_min_switches": vmin}
+        cfg = StateEstimatorConfig(gyro_calibration_time=0.0, velocity_settle=0.0, **extra)
+        est = StateEstimator(LegKinematics(bruce), cfg, jit=jit)
+        est.reset(q0, gyro_bias=np.zeros(3))
+        for _ in range(100):
+            est.update(reading, [True, False])
+        assert est.contact.tolist() == [True, False]
+        speeds[vmin] = float(np.linalg.norm(est.velocity_world))
+        assert est.kf.velocity_rejected[0] == (vmin is None)
+    assert speeds[None] < 1e-3
+    assert speeds[1] > 0.02
+
+
+def test_a_short_slide_of_the_stance_foot_moves_the_velocity_little():
+    """The prediction noise ``accel_noise`` (0.05 m/s^2 sqrt(s)) lets the IMU carry the velocity through a slip.
+
+    A stance foot on both switches slides at 0.2 m/s for 30 ms (under the chi-square gate: d^2 about 6), the IMU
+    says the base is still. Measured 2026-12-17: the velocity estimate moves by at most 0.084 m/s with the default,
+    0.199 m/s with the previous ``accel_noise=0.5`` (which follows the leg within 10 ms). The IMU's real
+    prediction error on BRUCE is about 1 mm/s over 0.1 s (docs/estimation.md, "The estimator under the swing
+    push"); 0.5 m/s^2 sqrt(s) claimed 0.16 m/s.
+    """
+    peaks = {}
+    for accel_noise in (None, 0.5):
+        kin = ScriptedKinematics()
+        r0 = np.array([[0.05, -0.07, -0.42], [-0.035, -0.07, -0.42], [0.05, 0.07, -0.42], [-0.035, 0.07, -0.42]])
+        kin.r[:] = r0
+        kf = BaseKalmanFilterConfig() if accel_noise is None else BaseKalmanFilterConfig(accel_noise=accel_noise)
+        est = StateEstimator(kin, StateEstimatorConfig(gyro_calibration_time=0.0, kf=kf))
+        q0 = np.zeros(8)
+        q0[2], q0[6] = 0.42, 1.0
+        est.reset(q0)
+        imu = ImuReading(np.zeros(3), np.array([0.0, 0.0, G]))
+        reading = SensorReading(imu, EncoderReading(np.zeros(1), np.zeros(1)), np.array([True, True, False, False]))
+        for _ in range(150):  # past the debounce and the touchdown settling
+            est.update(reading, [True, False])
+        peak = 0.0
+        for k in range(15):
+            kin.r[:2, 0] = r0[:2, 0] + 0.2 * 0.002 * (k + 1)
+            kin.r_dot[:2, 0] = 0.2
+            est.update(reading, [True, False])
+            assert not est.kf.velocity_rejected[0]
+            peak = max(peak, abs(float(est.velocity_world[0])))
+        peaks[accel_noise] = peak
+    assert peaks[None] < 0.12
+    assert peaks[0.5] > 0.15
 
 
 def test_hold_contact_keeps_the_previous_stance_foot_while_pressed():
@@ -865,13 +939,18 @@ def _estimate_errors(log, t0=1.0, t1=3.0):
 def test_swing_push_with_the_estimator_over_noise_seeds():
     """Swing-push (5 N forward on the right swing foot) with the estimator in the loop, noise seeds 0-3.
 
-    Asserted, because it holds with margin in every seed: before the push (1-3 s) the base velocity RMS error is
-    below 0.045 m/s and the roll/pitch RMS error below 3 mrad (measured 2026-12-17, seeds 0-3: 0.026-0.036 m/s,
-    0.8-2.1 mrad; docs/estimation.md, "Results"). Not asserted: any
-    controller's survival or their order. On truth the proposed controller walks at 5 N and falls at 5.25 N, and
-    with the estimator the outcomes change from seed to seed for every controller (measured 2026-12-17: standard
-    walks in seed 0 and falls in 1-3, where truth falls); the test logs them. (This replaces
-    ``test_swing_push_ordering_with_the_estimator``, whose ordering held at its seed by chance.)
+    Measured 2026-12-17 on the estimator with ``velocity_min_switches=2``, ``accel_noise=0.05`` and
+    ``calibration_accel_noise=0.5`` (docs/estimation.md, "The estimator under the swing push"). Asserted:
+
+    * the proposed controller walks the 8 s in every seed. The margin is thin in seed 2, which falls at 5.5 N and
+      6 N (seeds 0, 1 and 3 walk 6 N; on truth 7 N walks, 8 N falls); before the fix seeds 1-3 fell at 5 N;
+    * before the push (1-3 s) the base velocity RMS error is below 0.012 m/s (measured 0.0066-0.0070 m/s; 0.0152-
+      0.0156 m/s in seeds 0-2 with the estimator before the fix) and the roll/pitch RMS error below 3 mrad
+      (0.7-1.6 mrad);
+    * from the push to the end (t >= 3 s) the velocity RMS error is below 0.03 m/s (0.009-0.014 m/s; before the
+      fix the runs of seeds 1-3 fell with 0.05-0.11 m/s).
+
+    Not asserted: the baselines' outcomes.
     """
     from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
     from momentum_wbc.sim.sensors import SensorNoiseConfig
@@ -880,7 +959,11 @@ def test_swing_push_with_the_estimator_over_noise_seeds():
         res = run_scenario(scenario_defaults("swing-push", controller="proposed", estimator="kf",
                                              sensor_noise=SensorNoiseConfig(seed=seed)))  # fmt: skip
         vel, tilt = _estimate_errors(res.log)
-        LOGGER.info("swing-push kf seed %d: fell=%s at %s, velocity RMS %.4f m/s, tilt RMS %.2f mrad (1-3 s)",
-                    seed, res.summary["fell"], res.summary["fall_time_s"], vel, 1e3 * tilt)  # fmt: skip
-        assert vel < 0.045, seed
+        vel_after, _ = _estimate_errors(res.log, 3.0, float("inf"))
+        LOGGER.info("swing-push kf seed %d: fell=%s at %s, velocity RMS %.4f m/s, tilt RMS %.2f mrad (1-3 s), "
+                    "velocity RMS %.4f m/s (3 s to the end)", seed, res.summary["fell"], res.summary["fall_time_s"],
+                    vel, 1e3 * tilt, vel_after)  # fmt: skip
+        assert not res.summary["fell"], seed
+        assert vel < 0.012, seed
         assert tilt < 3e-3, seed
+        assert vel_after < 0.03, seed

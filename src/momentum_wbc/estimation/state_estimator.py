@@ -13,7 +13,8 @@ Pinocchio state ``(q, v)`` the controller takes instead of simulator truth:
    the filter's contact point moves by the kinematic offset between the old and the new point (an exact
    shift, no information added);
 5. Kalman correction with ``z_p = R r_i`` and ``z_v = -R dr_i/dt`` of each stance foot (a velocity that fails
-   the filter's chi-square gate is dropped for the tick).
+   the filter's chi-square gate is dropped for the tick, and so is the velocity of a foot still settling after
+   its touchdown, ``velocity_settle``, or pressed on fewer than ``velocity_min_switches`` switches).
 
 For ``gyro_calibration_time`` after :meth:`StateEstimator.reset` the robot is assumed to stand still on level
 ground: the tilt is locked to the ground plane seen by the legs and the IMU biases are set from the window's means
@@ -108,6 +109,16 @@ class StateEstimatorConfig:
             it the bias and a tilt error of ``b_a / g`` cannot be told apart while walking (the attitude filter
             would level itself on the biased accelerometer).
         accel_calibration_std: std of that bias estimate, its initial covariance in the filter [m/s^2].
+        calibration_accel_noise: the filter's prediction noise density during that window [m/s^2 sqrt(s)] (in
+            place of ``kf.accel_noise``): high, so that the filter's velocity follows the legs (the base's real
+            sway) and its velocity change, subtracted from the accelerometer mean, is the base's. With the walking
+            value (0.05) the velocity lags the legs by about ``b_a`` times 70 ms, and the bias came out 6 mm/s^2
+            off on a still stand (``test_given_gyro_bias_is_kept_and_the_accelerometer_calibrated``; 2026-12-17).
+        velocity_min_switches: with ``use_switches``, a stance foot gives its velocity row only while at least
+            this many of its switches are pressed (its position row from ``min_switches`` on): a foot on its heel
+            or toe switch alone rocks on that edge, and after the swing push its pressed point slides at a median
+            63 mm/s (p90 259 mm/s), under the chi-square gate (docs/estimation.md, "The estimator under the swing
+            push"; 2026-12-17). 1 disables it.
     """
 
     dt: float = 0.002
@@ -121,12 +132,14 @@ class StateEstimatorConfig:
     contact_debounce: float = 0.01
     velocity_settle: float = 0.08
     pattern_settle: float = 0.0
+    velocity_min_switches: int = 2
     hold_contact: bool = False
     settle_vertical: bool = False
     calibration_settle: float = 0.1
     calibration_kp: float = 10.0
     accel_calibration: bool = True
     accel_calibration_std: float = 0.02
+    calibration_accel_noise: float = 0.5
 
     def __post_init__(self):
         check_positive(self.dt, "dt")
@@ -135,6 +148,7 @@ class StateEstimatorConfig:
         if not (self.use_switches or self.use_gait):
             raise InputError("use_switches and use_gait are both False: no contact source")
         check_positive(self.accel_calibration_std, "accel_calibration_std")
+        check_positive(self.calibration_accel_noise, "calibration_accel_noise")
         if not (0.0 <= self.calibration_settle < self.gyro_calibration_time or self.gyro_calibration_time == 0):
             raise InputError(
                 f"calibration_settle={self.calibration_settle} must be in [0, gyro_calibration_time="
@@ -146,6 +160,8 @@ class StateEstimatorConfig:
             raise InputError(f"pattern_settle={self.pattern_settle} must be finite and >= 0")
         if not (math.isfinite(self.velocity_settle) and self.velocity_settle >= 0):
             raise InputError(f"velocity_settle={self.velocity_settle} must be finite and >= 0")
+        if int(self.velocity_min_switches) < 1:
+            raise InputError(f"velocity_min_switches={self.velocity_min_switches} but must be >= 1")
         if int(self.min_switches) < 1:
             raise InputError(f"min_switches={self.min_switches} but must be >= 1")
 
@@ -227,6 +243,7 @@ class StateEstimator:
         c[_k.C_USESW], c[_k.C_USEGAIT], c[_k.C_AIDED] = cfg.use_switches, cfg.use_gait, cfg.aided_gravity
         c[_k.C_ACAL], c[_k.C_ACALVAR] = cfg.accel_calibration, cfg.accel_calibration_std**2
         c[_k.C_VSETTLE], c[_k.C_PSETTLE] = cfg.velocity_settle, cfg.pattern_settle
+        c[_k.C_VMINSW], c[_k.C_QACAL] = cfg.velocity_min_switches, cfg.calibration_accel_noise**2
 
     def reset(self, q, v=None, gyro_bias=None, accel_bias=None) -> None:
         """Start from a known pose (e.g. the robot's initial stand): base position, orientation and joints.
@@ -340,7 +357,7 @@ class StateEstimator:
             R = self.orientation.update(imu.gyro, accel, dt, accel_world)
             omega = self.orientation.omega
         self._v_prev[:] = self.kf.velocity
-        self.kf.predict(R, imu.accel, dt)
+        self.kf.predict(R, imu.accel, dt, cfg.calibration_accel_noise if calibrating else None)
         r, r_dot = self.kinematics.compute(enc.position, enc.velocity, omega)
         if calibrating and accumulate and self._calib_n == 1:
             self._calib_v0 = self.kf.velocity.copy()
@@ -367,6 +384,14 @@ class StateEstimator:
                 or (contact[1] and self._pressed_for[1] < cfg.contact_debounce - 1e-9)
             ):
                 contact = contact & (np.array(self._pressed_for) >= cfg.contact_debounce - 1e-9)
+        if cfg.use_switches and cfg.velocity_min_switches > 1:
+            # a foot on fewer pressed switches (heel or toe only) rolls on its edge: no velocity row
+            n_sw = self._pressed_count(switches)
+            ok = [True, True] if vel_ok is None else list(vel_ok)
+            for foot in range(N_FEET):
+                if n_sw[foot] < cfg.velocity_min_switches:
+                    ok[foot] = False
+            vel_ok = (ok[0], ok[1])
         pts = W @ r
         rel_pos = pts @ R.T
         vel_meas = (W @ r_dot) @ -R.T
@@ -448,6 +473,10 @@ class StateEstimator:
             kf.P[:, 6:9] = 0.0
             kf.P[6:9, 6:9] = cfg.accel_calibration_std**2 * np.eye(3)
             self._bias_anchored = True
+
+    def _pressed_count(self, switches: np.ndarray) -> tuple[int, int]:
+        """Per foot, the number of its pressed switches."""
+        return tuple(int(np.count_nonzero(switches[idx])) for idx in self.foot_point_index)
 
     def _pressed_model(self, switches: np.ndarray) -> tuple[bool, bool]:
         """Per foot, whether at least ``min_switches`` of its switches are pressed (cached per pattern)."""
