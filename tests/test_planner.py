@@ -408,3 +408,20 @@ def test_swing_reach_bounds_the_first_foothold(jit):
     planner.set_swing_origin(None)
     back = planner.plan(xi, p0, 0.0, "right", 0.0, (0.2, 0.0, 0.0))
     np.testing.assert_allclose(back.footholds, free.footholds, atol=1e-6)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_swing_dcm_gain_enters_the_first_step_constraint(jit):
+    """``PlannerConfig.swing_dcm_gain``: the first step's DCM at touchdown is eq 21's plus ``kappa (p_1 - o)``
+    with ``o`` the swing foot's present position, ``p_1 + b_1 = dcm_end + kappa (p_1 - o)`` (``dcm_end`` is eq 21's
+    prediction), on both code paths; kappa = 0 is eq 23 as printed."""
+    from momentum_wbc.planner import DCMStepPlanner, PlannerConfig
+
+    o = np.array([-0.05, -0.07])
+    for kappa in (0.0, 0.2):
+        planner = DCMStepPlanner(PlannerConfig(swing_dcm_gain=kappa), jit=jit)
+        planner.set_swing_origin(np.array([-0.1, -0.07]))
+        planner.set_swing_position(o)
+        plan = planner.plan(np.array([0.04, 0.03]), np.array([0.0, 0.07]), 0.0, "left", 0.05, (0.2, 0.0, 0.0))
+        lhs = plan.footholds[0] + plan.offsets[0] - plan.dcm_end
+        np.testing.assert_allclose(lhs, kappa * (plan.footholds[0] - o), atol=1e-7)

@@ -56,12 +56,14 @@ class PlannerConfig:
             of the torso pushes (docs/walking_diagnosis.md). ``inf`` disables it (the paper's bounds only).
         swing_dcm_gain: the swing leg's push on the DCM, ``kappa`` [-]: the planner's first-step constraint
             becomes ``xi_T = p_0 + (xi - p_0) e^{omega (T - t_0)} + kappa (p_1 - o)`` with ``o`` the swing foot's
-            lift-off point (:meth:`DCMStepPlanner.set_swing_origin`; no effect without one). Not in the paper,
+            present position (:meth:`DCMStepPlanner.set_swing_position`, else the lift-off point of
+            :meth:`DCMStepPlanner.set_swing_origin`; no effect without either). Not in the paper,
             whose LIPM has massless legs: on BRUCE (legs 31 % of the mass, line feet) the WBC pays for a fast
             swing's angular momentum with a ground force along the swing (fx = +17.5 N in a forward recovery
             step), and over unpushed steps the DCM at touchdown exceeds eq 21's prediction by ``0.165 D`` plus a
             constant (R^2 = 0.86 sagittally, 110 steps in place and at 0.2-0.4 m/s; ``D`` the swing distance;
-            docs/walking_diagnosis.md). 0 is the paper's planner.
+            docs/walking_diagnosis.md, section 12). 0 (default) is the paper's planner: 0.165 cost 7 of the
+            swing-push grid's 60 cells for 2 of 16 torso cases gained.
         weight_offset: diagonal of ``W_b``, the DCM-offset weight (section 4.1: diag(100, 100)).
         weight_step: diagonal of ``W_l``, the step-length weight (section 4.1: diag(1, 1)).
         weight_eta: ``w_eta``, the step-timing weight on ``(eta - e^{omega T_nom})^2`` (section 4.1: 0.1).

@@ -69,7 +69,8 @@ class StepPlan:
         T: duration of the current step from its start [s] (``T* = ln(eta) / omega``).
         eta: ``e^{omega T}``.
         time_remaining: ``T - t0`` [s], time left until the planned touchdown.
-        dcm_end: predicted DCM at the end of the current step [m], shape (2,).
+        dcm_end: eq 21's DCM at the end of the current step [m], shape (2,) (without the swing term of
+            ``PlannerConfig.swing_dcm_gain``).
         found: True if this tick's QP was solved; False means a fallback plan (previous or nominal).
         status: QP status string.
         solve_time_s: backend solve time [s].
