@@ -30,11 +30,13 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _base_package(rev: str, tmp: Path):
-    data = subprocess.run(["git", "archive", rev, "src/momentum_wbc"], cwd=REPO, check=True, capture_output=True).stdout
+    cmd = ["git", "archive", rev, "src/momentum_wbc", "robots"]
+    data = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True).stdout
     with tarfile.open(fileobj=io.BytesIO(data)) as tar:
         tar.extractall(tmp, filter="data")
     (tmp / "src" / "momentum_wbc").rename(tmp / "momentum_wbc_base")
-    (tmp / "robots").symlink_to(REPO / "robots")  # the package finds robots/ next to its parent directory
+    # the package looks for robots/ inside itself (as in the wheel): the revision's own model files
+    (tmp / "robots").rename(tmp / "momentum_wbc_base" / "robots")
     sys.path.insert(0, str(tmp))
     return importlib.import_module("momentum_wbc_base")
 
