@@ -367,8 +367,8 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     the step's previous planned duration (the reach bound of issue 12, ``PlannerConfig.swing_speed``),
     checked against the foot's own lift-off position, except where the reach and the kinematic step limits do
     not meet and the foothold sits on the kinematic limit (``planner.step_planner._cut``). Measured: 0.0 mm beyond
-    it; 65 mm without the bound; with the force feed-forward one backward step after the push sits on
-    ``step_x_min`` 3.4 mm beyond the reach."""
+    it; 65 mm without the bound; with ``force_feedforward=True`` (off by default) one backward step after the
+    push sat on ``step_x_min`` 3.4 mm beyond the reach."""
     robot = momentum_wbc.load_robot("bruce")
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())
@@ -409,7 +409,7 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
         plant.step(tau, 2)
     assert steps >= 10 and robot.com[2] > 0.3
     assert worst < 1e-3
-    assert kinematic_wins < 100  # measured: 23 ticks of one backward step at step_x_min after the push
+    assert kinematic_wins < 100  # measured with force_feedforward=True: one backward step at step_x_min
 
 
 @pytest.mark.parametrize("mode", ["com", "proposed"])
