@@ -151,7 +151,9 @@ class ControllerConfig:
             the paper; 0 disables it.
         path_proportional_gain: proportional gain on the same position error [1/s], added to the planner's
             command at every re-plan (heading frame, within ``velocity_correction_limit``, errors beyond
-            ``path_window`` not used). 0 disables it. Measured: docs/walking_diagnosis.md, section 11.
+            ``path_window`` not used). 0 (default) disables it. 2.5 1/s halves the stepping-in-place excursion
+            (13-15 -> 7-9 cm) but BRUCE then falls under a 6 N forward torso push it otherwise survives
+            (docs/walking_diagnosis.md, section 11).
         path_window: path errors larger than this are not integrated [m] (a push being recovered).
         velocity_integral_window: steps whose mean velocity differs from the command by more than this are
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
