@@ -33,8 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InputError
-from .cellstream import CellStream
-from .executor import ExecutorConfig, run_cells
+from .executor import ExecutorConfig, run_cells_to
 from .io import write_json
 from .sweep import CONTROLLERS
 
@@ -342,12 +341,8 @@ def run_battery(
             progress(done / total, f"{done}/{total} runs")
 
     keys = [run_key(c, ctrl, est, seed) for _, c, ctrl, est, seed in items]
-    if stream is None:
-        outcomes = run_cells(_job, items, keys, executor, on_done=on_done)
-    else:
-        header = {"kind": "battery", "config": dataclasses.asdict(config)}
-        with CellStream(stream, header, resume=resume) as fh:
-            outcomes = run_cells(_job, items, keys, executor, fh, on_done)
+    header = {"kind": "battery", "config": dataclasses.asdict(config)}
+    outcomes = run_cells_to(_job, items, keys, executor, stream, header, resume, on_done)
     rows = [o.value if o.ok else {"survived": False, "passed": False, "error": o.error, "wall_s": None}
             for o in outcomes]  # fmt: skip
     out: dict = {}

@@ -280,6 +280,27 @@ def run_cells(
     return outcomes  # type: ignore[return-value]
 
 
+def run_cells_to(
+    fn: Callable,
+    items: Sequence,
+    keys: Sequence[str],
+    config: ExecutorConfig | None = None,
+    stream_path=None,
+    header: dict | None = None,
+    resume: bool = False,
+    on_done: Callable[[int, int], None] | None = None,
+) -> list[CellOutcome]:
+    """:func:`run_cells` with its outcomes streamed to the JSONL file ``stream_path`` (None: no stream).
+
+    ``header`` identifies the run in the stream (:class:`~momentum_wbc.sim.cellstream.CellStream`); ``resume``
+    reuses the finished cells of an existing stream of the same run.
+    """
+    if stream_path is None:
+        return run_cells(fn, items, keys, config, on_done=on_done)
+    with CellStream(stream_path, header or {}, resume=resume) as fh:
+        return run_cells(fn, items, keys, config, fh, on_done)
+
+
 __all__ = [
     "BACKENDS",
     "CLUSTER_EXTRA",
@@ -289,4 +310,5 @@ __all__ = [
     "guarded_call",
     "make_backend",
     "run_cells",
+    "run_cells_to",
 ]

@@ -21,13 +21,11 @@ import math
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..exceptions import InputError
-from .cellstream import CellStream
-from .executor import ExecutorConfig, run_cells
+from .executor import ExecutorConfig, run_cells, run_cells_to
 from .io import write_json
 
 LOGGER = logging.getLogger(__name__)
@@ -178,7 +176,9 @@ def error_row(cell: dict, error: str) -> dict:
 def parallel_map(
     fn: Callable, items: Sequence, jobs: int = 2, on_done: Callable[[int, int], None] | None = None
 ) -> list:
-    """``[fn(x) for x in items]`` over ``jobs`` worker processes, results in input order.
+    """``[fn(x) for x in items]`` over ``jobs`` local worker processes, results in input order.
+
+    The cells run on :func:`~momentum_wbc.sim.executor.run_cells`' local backend.
 
     Args:
         fn: a picklable (module-level) function of one argument.
@@ -188,28 +188,13 @@ def parallel_map(
 
     Raises:
         InputError: ``jobs < 1``.
+        RuntimeError: an item's call raised (its error text, after the other items finished).
     """
-    if jobs < 1:
-        raise InputError(f"jobs={jobs} must be >= 1")
-    n = len(items)
-    results: list = [None] * n
-    if jobs == 1 or n <= 1:
-        for k, item in enumerate(items):
-            results[k] = fn(item)
-            if on_done is not None:
-                on_done(k + 1, n)
-        return results
-    with ProcessPoolExecutor(max_workers=min(jobs, n)) as pool:
-        futures = {pool.submit(fn, item): k for k, item in enumerate(items)}
-        try:
-            for done, fut in enumerate(as_completed(futures), start=1):
-                results[futures[fut]] = fut.result()
-                if on_done is not None:
-                    on_done(done, n)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return results
+    outcomes = run_cells(fn, items, [str(k) for k in range(len(items))], ExecutorConfig(jobs=jobs), on_done=on_done)
+    for o in outcomes:
+        if not o.ok:
+            raise RuntimeError(f"item {o.key} raised: {o.error}")
+    return [o.value for o in outcomes]
 
 
 def survival_counts(cells: Iterable[dict]) -> dict[str, dict[str, int]]:
@@ -261,11 +246,7 @@ def run_sweep(
 
     items, keys = [(config, c) for c in cells], [cell_key(c) for c in cells]
     header = {"kind": "sweep", "config": dataclasses.asdict(config)}
-    if stream is None:
-        outcomes = run_cells(_run_cell_job, items, keys, executor, on_done=on_done)
-    else:
-        with CellStream(stream, header, resume=resume) as fh:
-            outcomes = run_cells(_run_cell_job, items, keys, executor, fh, on_done)
+    outcomes = run_cells_to(_run_cell_job, items, keys, executor, stream, header, resume, on_done)
     results = [o.value if o.ok else error_row(c, o.error) for o, c in zip(outcomes, cells, strict=True)]
     return {"config": dataclasses.asdict(config), "cells": results, "survival": survival_counts(results)}
 
