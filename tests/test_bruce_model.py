@@ -107,7 +107,38 @@ def test_actuators_are_leg_torque_motors(scene_model, config):
         assert m.joint(m.actuator_trnid[i, 0]).name == m.actuator(i).name
         assert m.actuator_gear[i, 0] == 1.0
         assert m.actuator_ctrllimited[i] == 1
-        np.testing.assert_allclose(m.actuator_ctrlrange[i], [-10.5, 10.5])
+        lim = config["torque_limits"][i]
+        np.testing.assert_allclose(m.actuator_ctrlrange[i], [-lim, lim])
+
+
+def _joint_torques_of_actuators(a: np.ndarray) -> np.ndarray:
+    """One leg's joint torques [yaw, pitch, roll, knee, ankle] from its five actuator torques (FACTS.md).
+
+    The transmissions as FACTS.md states them: hip yaw direct; hip pitch and roll the sum and difference of two
+    actuators (the cable differential, |pitch| + |roll| <= 21); the ankle actuator's torque is the ankle's and the
+    knee actuator gives ``tau_knee - tau_ankle`` (the 4-bar through the knee).
+    """
+    yaw, hip_a, hip_b, knee_act, ankle_act = a
+    return np.array([yaw, hip_a + hip_b, hip_a - hip_b, knee_act + ankle_act, ankle_act])
+
+
+def test_joint_torque_box_is_what_the_actuators_give(config):
+    # every corner of the actuators' box (10.5 N m each) mapped through the transmissions: the joint box of the
+    # model is the tightest box around them, and every such joint torque satisfies the coupled rows
+    corners = np.array(np.meshgrid(*[[-10.5, 10.5]] * 5)).reshape(5, -1).T
+    joint = np.array([_joint_torques_of_actuators(a) for a in corners])
+    box = np.abs(joint).max(axis=0)
+    np.testing.assert_allclose(config["torque_limits"], np.concatenate([box, box]))
+    G, h = np.array(config["coupled_torque_limits"]["G"]), np.array(config["coupled_torque_limits"]["h"])
+    for tau_leg in joint:
+        assert np.all(G @ np.concatenate([tau_leg, tau_leg]) <= h + 1e-9)
+    # and the rows bind: hip pitch at its box with any roll, knee at its box with the ankle not helping, are not
+    tau = np.zeros(10)
+    tau[[1, 2]] = [21.0, 1.0]
+    assert not np.all(G @ tau <= h + 1e-9)
+    tau = np.zeros(10)
+    tau[3] = 21.0
+    assert not np.all(G @ tau <= h + 1e-9)
 
 
 def test_joint_dynamics_match_config(scene_model, config):
@@ -331,7 +362,7 @@ def test_config_consistency(scene_model, config):
     G, h = np.array(config["coupled_torque_limits"]["G"]), np.array(config["coupled_torque_limits"]["h"])
     assert G.shape == (12, 10) and h.shape == (12,)
     tau = np.zeros(10)
-    tau[[1, 2]] = [10.5, -10.5]  # hip pitch/roll at their box limits: |.| + |.| = 21 is allowed
+    tau[[1, 2]] = [10.5, -10.5]  # hip pitch/roll: |.| + |.| = 21 is allowed
     assert np.all(G @ tau <= h + 1e-12)
     tau[[3, 4]] = [-6.0, 6.0]  # |tau_ankle - tau_knee| = 12 > 10.5 is not
     assert not np.all(G @ tau <= h + 1e-12)

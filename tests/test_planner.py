@@ -425,3 +425,34 @@ def test_swing_dcm_gain_enters_the_first_step_constraint(jit):
         plan = planner.plan(np.array([0.04, 0.03]), np.array([0.0, 0.07]), 0.0, "left", 0.05, (0.2, 0.0, 0.0))
         lhs = plan.footholds[0] + plan.offsets[0] - plan.dcm_end
         np.testing.assert_allclose(lhs, kappa * (plan.footholds[0] - o), atol=1e-7)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_leg_reach_bounds_the_first_foothold_around_the_hip(jit):
+    """``PlannerConfig.leg_reach``: with the swing hip's touchdown position given, the first foothold stays
+    within ``leg_reach`` of it along each heading-frame axis, on both code paths; None lifts the bound."""
+    r = 0.12
+    planner = DCMStepPlanner(PlannerConfig(leg_reach=r), jit=jit)
+    p0, xi = np.array([0.0, -0.07]), np.array([0.15, -0.04])
+    free = planner.plan(xi, p0, 0.0, "right", 0.0, (0.2, 0.0, 0.0))
+    assert free.footholds[0, 0] == pytest.approx(0.2, abs=1e-6)  # at the kinematic limit l_max,x
+    hip = np.array([0.0, 0.07])  # the left hip above the stance foot's x: the foothold is out of its reach
+    planner.set_hip_reach(hip)
+    cut = planner.plan(xi, p0, 0.0, "right", 0.0, (0.2, 0.0, 0.0))
+    assert np.all(np.abs(cut.footholds[0] - hip) <= r + 1e-6)
+    assert cut.footholds[0, 0] == pytest.approx(r, abs=1e-6)  # the DCM still asks for the longest step
+    # a yawed stance frame: the bound is along its axes
+    yaw = 0.5
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    planner.set_hip_reach(p0 + R @ (hip - p0))
+    rot = planner.plan(p0 + R @ (xi - p0), p0, yaw, "right", 0.0, (0.2, 0.0, 0.0))
+    local = R.T @ (rot.footholds[0] - p0) - (hip - p0)
+    assert np.all(np.abs(local) <= r + 1e-6)
+    planner.set_hip_reach(None)
+    back = planner.plan(xi, p0, 0.0, "right", 0.0, (0.2, 0.0, 0.0))
+    np.testing.assert_allclose(back.footholds, free.footholds, atol=1e-6)
+
+
+def test_leg_reach_must_be_positive():
+    with pytest.raises(InputError, match="leg_reach"):
+        PlannerConfig(leg_reach=0.0)

@@ -203,3 +203,41 @@ def test_set_swing_rows_rebuilds_the_indices_and_checks_them():
         wbc.set_swing_rows(rows[:4])
     with pytest.raises(ValueError):
         wbc.set_swing_rows(((0, 0), (0, 1), (0, 2), (1, 3), (1, 2)))
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_joint_limit_task_brakes_a_joint_running_into_its_limit(bruce, jit):
+    """``WBCConfig.joint_limit_margin``: a swing knee 0.05 rad from its straight stop, extending at 6 rad/s.
+
+    The task's rows are what its docstring says (recomputed here from the limits); the QP's knee acceleration
+    moves from the unconstrained solution to the braking target, the constraints of eqs 37-38 still hold, and
+    a joint outside every zone leaves the solution unchanged.
+    """
+    k = bruce.joint_names.index("knee_pitch_r")
+    q = bruce.stand_configuration()
+    v = np.zeros(bruce.nv)
+    q[7 + k] = bruce.q_upper[k] - 0.05
+    v[6 + k] = 6.0
+    bruce.update(q, v)
+    stance = bruce.point_foot == 1
+    ref, swing = _refs(bruce, np.random.default_rng(0))
+    cfg = WBCConfig(joint_limit_margin=0.15, w_joint_limit=1e4, joint_limit_lookahead=0.03)
+    plain = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
+    wbc = WeightedWBC(bruce, cfg, jit=jit)
+    idx, w, a = wbc._joint_limit_rows()
+    edge = bruce.q_upper[k] - 0.15
+    q_ahead = q[7 + k] + 0.03 * 6.0
+    assert list(idx) == [6 + k]
+    assert w[0] == pytest.approx(1e4 * min(1.0, (q_ahead - edge) / 0.15))
+    assert a[0] == pytest.approx(cfg.kp_joint_limit * (edge - q[7 + k]) - cfg.kd_joint_limit * 6.0)
+    sol = wbc.solve(stance, ref, swing)
+    assert sol.found
+    _check_solution(bruce, wbc, sol, stance, np.zeros(bruce.nv))
+    assert abs(sol.nu_dot[6 + k] - a[0]) < 0.1 * abs(plain.nu_dot[6 + k] - a[0])
+    # every joint well inside its range (and still): no rows, the same solution as without the task
+    _state(bruce, 1)
+    bruce.update(bruce.stand_configuration(), np.zeros(bruce.nv))
+    assert wbc._joint_limit_rows() is None
+    a0 = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
+    a1 = wbc.solve(stance, ref, swing)
+    np.testing.assert_allclose(a1.nu_dot, a0.nu_dot, atol=1e-9)

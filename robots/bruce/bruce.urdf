@@ -28,7 +28,7 @@
     <child link="hip_pitch_link_r"/>
     <origin xyz="0 0 0" rpy="0 1.57079632679 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.4" upper="2.5" effort="10.5" velocity="30"/>
+    <limit lower="-0.4" upper="2.5" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="hip_pitch_link_r">
@@ -43,7 +43,7 @@
     <child link="hip_roll_link_r"/>
     <origin xyz="0 0 0" rpy="-1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.785398163397" upper="0.785398163397" effort="10.5" velocity="30"/>
+    <limit lower="-0.785398163397" upper="0.785398163397" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="hip_roll_link_r">
@@ -58,7 +58,7 @@
     <child link="knee_pitch_link_r"/>
     <origin xyz="0.204949408 0 0" rpy="1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.5" upper="0" effort="10.5" velocity="30"/>
+    <limit lower="-2.5" upper="0" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="knee_pitch_link_r">
@@ -103,7 +103,7 @@
     <child link="hip_pitch_link_l"/>
     <origin xyz="0 0 0" rpy="0 1.57079632679 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.4" upper="2.5" effort="10.5" velocity="30"/>
+    <limit lower="-0.4" upper="2.5" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="hip_pitch_link_l">
@@ -118,7 +118,7 @@
     <child link="hip_roll_link_l"/>
     <origin xyz="0 0 0" rpy="-1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.785398163397" upper="0.785398163397" effort="10.5" velocity="30"/>
+    <limit lower="-0.785398163397" upper="0.785398163397" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="hip_roll_link_l">
@@ -133,7 +133,7 @@
     <child link="knee_pitch_link_l"/>
     <origin xyz="0.204949408 0 0" rpy="1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.5" upper="0" effort="10.5" velocity="30"/>
+    <limit lower="-2.5" upper="0" effort="21" velocity="30"/>
     <dynamics damping="0.002" friction="0"/>
   </joint>
   <link name="knee_pitch_link_l">

@@ -7,7 +7,7 @@
   <default>
     <default class="bruce">
       <joint armature="0.00182" damping="0.002"/>
-      <motor gear="1" ctrllimited="true" ctrlrange="-10.5 10.5"/>
+      <motor gear="1" ctrllimited="true"/>
       <site group="5" rgba="1 0.3 0.3 1"/>
       <default class="visual">
         <geom type="capsule" group="2" contype="0" conaffinity="0" density="0" rgba="0.75 0.75 0.78 1"/>
@@ -118,16 +118,16 @@
   </worldbody>
 
   <actuator>
-    <motor class="bruce" name="hip_yaw_r" joint="hip_yaw_r"/>
-    <motor class="bruce" name="hip_pitch_r" joint="hip_pitch_r"/>
-    <motor class="bruce" name="hip_roll_r" joint="hip_roll_r"/>
-    <motor class="bruce" name="knee_pitch_r" joint="knee_pitch_r"/>
-    <motor class="bruce" name="ankle_pitch_r" joint="ankle_pitch_r"/>
-    <motor class="bruce" name="hip_yaw_l" joint="hip_yaw_l"/>
-    <motor class="bruce" name="hip_pitch_l" joint="hip_pitch_l"/>
-    <motor class="bruce" name="hip_roll_l" joint="hip_roll_l"/>
-    <motor class="bruce" name="knee_pitch_l" joint="knee_pitch_l"/>
-    <motor class="bruce" name="ankle_pitch_l" joint="ankle_pitch_l"/>
+    <motor class="bruce" name="hip_yaw_r" joint="hip_yaw_r" ctrlrange="-10.5 10.5"/>
+    <motor class="bruce" name="hip_pitch_r" joint="hip_pitch_r" ctrlrange="-21 21"/>
+    <motor class="bruce" name="hip_roll_r" joint="hip_roll_r" ctrlrange="-21 21"/>
+    <motor class="bruce" name="knee_pitch_r" joint="knee_pitch_r" ctrlrange="-21 21"/>
+    <motor class="bruce" name="ankle_pitch_r" joint="ankle_pitch_r" ctrlrange="-10.5 10.5"/>
+    <motor class="bruce" name="hip_yaw_l" joint="hip_yaw_l" ctrlrange="-10.5 10.5"/>
+    <motor class="bruce" name="hip_pitch_l" joint="hip_pitch_l" ctrlrange="-21 21"/>
+    <motor class="bruce" name="hip_roll_l" joint="hip_roll_l" ctrlrange="-21 21"/>
+    <motor class="bruce" name="knee_pitch_l" joint="knee_pitch_l" ctrlrange="-21 21"/>
+    <motor class="bruce" name="ankle_pitch_l" joint="ankle_pitch_l" ctrlrange="-10.5 10.5"/>
   </actuator>
 
   <sensor>

@@ -348,7 +348,7 @@ def urdf(bodies: list[Body]) -> str:
                 lo, hi = b.limits
                 out += [
                     f'    <axis xyz="{nums(b.axis)}"/>',
-                    f'    <limit lower="{num(lo)}" upper="{num(hi)}" effort="{num(P.LEG_TORQUE_LIMIT)}"'
+                    f'    <limit lower="{num(lo)}" upper="{num(hi)}" effort="{num(P.joint_torque_limit(b.joint))}"'
                     f' velocity="{num(P.LEG_VELOCITY_LIMIT)}"/>',
                     f'    <dynamics damping="{num(P.LEG_DAMPING)}" friction="0"/>',
                 ]
@@ -403,7 +403,7 @@ def mjcf(bodies: list[Body], derived: Derived) -> str:
         "  <default>",
         f'    <default class="{P.MODEL_NAME}">',
         f'      <joint armature="{num(P.LEG_ARMATURE)}" damping="{num(P.LEG_DAMPING)}"/>',
-        f'      <motor gear="1" ctrllimited="true" ctrlrange="{num(-P.LEG_TORQUE_LIMIT)} {num(P.LEG_TORQUE_LIMIT)}"/>',
+        '      <motor gear="1" ctrllimited="true"/>',
         '      <site group="5" rgba="1 0.3 0.3 1"/>',
         '      <default class="visual">',
         '        <geom type="capsule" group="2" contype="0" conaffinity="0" density="0" rgba="0.75 0.75 0.78 1"/>',
@@ -464,7 +464,10 @@ def mjcf(bodies: list[Body], derived: Derived) -> str:
     body(bodies[0], 4)
     out += ["  </worldbody>", "", "  <actuator>"]
     for b in leg_bodies:
-        out.append(f'    <motor class="{P.MODEL_NAME}" name="{b.joint}" joint="{b.joint}"/>')
+        lim = P.joint_torque_limit(b.joint)
+        out.append(
+            f'    <motor class="{P.MODEL_NAME}" name="{b.joint}" joint="{b.joint}" ctrlrange="{num(-lim)} {num(lim)}"/>'
+        )
     out += ["  </actuator>", "", "  <sensor>"]
     out += [
         f'    <gyro name="imu_gyro" site="{P.IMU_FRAME}"/>',
@@ -562,7 +565,7 @@ def config_json(bodies: list[Body], derived: Derived) -> str:
             "lower": [rounded(leg[n].limits[0]) for n in P.LEG_JOINT_NAMES],
             "upper": [rounded(leg[n].limits[1]) for n in P.LEG_JOINT_NAMES],
         },
-        "torque_limits": [P.LEG_TORQUE_LIMIT] * len(P.LEG_JOINT_NAMES),
+        "torque_limits": [P.joint_torque_limit(n) for n in P.LEG_JOINT_NAMES],
         "coupled_torque_limits": {"G": G, "h": h, "rows": rows},
         "armature": [P.LEG_ARMATURE] * len(P.LEG_JOINT_NAMES),
         "damping": [P.LEG_DAMPING] * len(P.LEG_JOINT_NAMES),

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 HALF_PI = math.pi / 2
 
 MODEL_NAME = "bruce"
-MODEL_VERSION = "0.1.0"  # this project's model version (see CHANGELOG.md); the source kinematics are v0.0.7
+MODEL_VERSION = "0.2.0"  # this project's model version (see CHANGELOG.md); the source kinematics are v0.0.7
 SOURCE_KINEMATICS = "BRUCE v0.0.7"
 MUJOCO_VERSION = "4.0.1"  # the MuJoCo release the MJCF was written and tested against
 
@@ -280,6 +280,28 @@ CONTACT_PRIORITY = 1  # the foot spheres' parameters win against any floor/terra
 LEG_TORQUE_LIMIT = 10.5  # per leg actuator [N m] (30 A x 0.35 N m/A, 9:1)
 HIP_DIFFERENTIAL_LIMIT = 21.0  # |tau_hip_pitch| + |tau_hip_roll| <= 21 [N m]
 KNEE_ANKLE_LIMIT = 10.5  # |tau_ankle - tau_knee| <= 10.5 [N m]
+# Joint-space box per leg joint [N m], implied by the actuators above (not a FACTS number of its own):
+# - hip yaw has its own actuator: 10.5;
+# - hip pitch and roll are driven by two 10.5 N m actuators through the cable differential, whose joint
+#   torques obey |tau_pitch| + |tau_roll| <= 21: either joint alone reaches 21 when the other carries none;
+# - the ankle actuator drives the ankle through the knee's 4-bar: tau_ankle is that actuator's torque (10.5) and
+#   tau_knee - tau_ankle the knee actuator's (10.5), so the knee alone reaches 10.5 + 10.5 = 21.
+# The box is the bounding box of the coupled polytope (the rows of bruce.json bind inside it). Until 2026-12-17
+# the model clipped every leg joint at 10.5, half of what the hip and knee can give (docs/walking_diagnosis.md).
+JOINT_TORQUE_LIMITS = {
+    "hip_yaw": LEG_TORQUE_LIMIT,
+    "hip_pitch": HIP_DIFFERENTIAL_LIMIT,
+    "hip_roll": HIP_DIFFERENTIAL_LIMIT,
+    "knee_pitch": LEG_TORQUE_LIMIT + KNEE_ANKLE_LIMIT,
+    "ankle_pitch": LEG_TORQUE_LIMIT,
+}
+
+
+def joint_torque_limit(joint: str) -> float:
+    """The joint-space torque box of a leg joint (``hip_pitch_r`` -> ``JOINT_TORQUE_LIMITS['hip_pitch']``)."""
+    return JOINT_TORQUE_LIMITS[joint.rsplit("_", 1)[0]]
+
+
 LEG_ARMATURE = 0.00182  # reflected actuator inertia per leg joint [kg m^2]
 LEG_DAMPING = 0.002  # viscous joint damping per leg joint [N m s/rad]
 # Not a FACTS number: URDF requires a velocity limit. Informative only; neither model enforces it.

@@ -596,6 +596,8 @@ class BipedController:
         ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]) - fx - kx, float(anchor[1]) - fy - ky)
         ux, uy = ux + fx, uy + fy
         tp = time.perf_counter()
+        if math.isfinite(cfg.planner.leg_reach):
+            self.planner.set_hip_reach(self._hip_at_touchdown(t_in, fx, fy))
         if kappa > 0.0:  # the rest of the swing (planner.swing_dcm_gain)
             sw_pts = robot.point_pos[robot.foot_point_index[0 if g.swing_side == "right" else 1]]
             self.planner.set_swing_position(sw_pts[:, :2].mean(axis=0))
@@ -624,6 +626,26 @@ class BipedController:
             g.target = plan.footholds[0].copy()
             g.target_yaw = float(plan.yaws[0])
         return time.perf_counter() - tp
+
+    def _hip_at_touchdown(self, t_in: float, fx: float, fy: float) -> tuple[float, float] | None:
+        """The swing hip's horizontal position at the planned touchdown (world x, y) [m], for ``planner.leg_reach``.
+
+        The CoM follows the LIPM of eq 18 about the stance foot (less the force feed-forward's shift) for the
+        rest of the step, ``c(T) = a + (c - a) cosh(omega tau) + (v / omega) sinh(omega tau)``, ``tau = T - t``;
+        the swing hip sits half the nominal stance width across the heading from it. None while standing.
+        """
+        g = self.gait
+        if g.swing_side is None:
+            return None
+        w = self.omega
+        tau = max(g.T - t_in, 0.0)
+        ch, sh = math.cosh(w * tau), math.sinh(w * tau)
+        com, vcom, anchor = self.robot.com, self.robot.vcom, g.stance_anchor
+        ax, ay = float(anchor[0]) - fx, float(anchor[1]) - fy
+        cx = ax + (float(com[0]) - ax) * ch + float(vcom[0]) / w * sh
+        cy = ay + (float(com[1]) - ay) * ch + float(vcom[1]) / w * sh
+        half = 0.5 * self.config.planner.stance_width * (1.0 if g.swing_side == "left" else -1.0)
+        return cx - math.sin(g.heading) * half, cy + math.cos(g.heading) * half
 
     def _force_feedforward(self) -> tuple[float, float]:
         """``config.force_feedforward``: the shift ``u_f = d - a`` of the planner's DCM (world x, y) [m]."""

@@ -54,6 +54,13 @@ class PlannerConfig:
             speed up to which BRUCE's foot lands within 2 cm of its target; at 1.5-2 m/s it lags 8-14 cm and
             the step ends (touchdown or timeout) with the foot far short of the foothold, the fall mechanism
             of the torso pushes (docs/walking_diagnosis.md). ``inf`` disables it (the paper's bounds only).
+        leg_reach: the legs' kinematic reach [m]: when the controller gives the planner the swing hip's
+            predicted position at touchdown (:meth:`DCMStepPlanner.set_hip_reach`), the first foothold is kept
+            within ``leg_reach`` of it along each heading-frame axis. Not in the paper, whose bounds are relative
+            to the stance foot only: in a fast recovery step the CoM lags the DCM by ``v / omega`` (12-17 cm at
+            0.6-0.9 m/s), a foothold 0.2 m ahead of the stance foot is then out of the swing leg's reach, the knee
+            is driven through its stop and the 5-DoF leg reaches with its hip yaw instead (to 1.0-1.7 rad;
+            docs/walking_diagnosis.md, section 13). ``inf`` disables it.
         swing_dcm_gain: the swing leg's push on the DCM, ``kappa`` [-]: the planner's first-step constraint
             becomes ``xi_T = p_0 + (xi - p_0) e^{omega (T - t_0)} + kappa (p_1 - o)`` with ``o`` the swing foot's
             present position (:meth:`DCMStepPlanner.set_swing_position`, else the lift-off point of
@@ -84,6 +91,7 @@ class PlannerConfig:
     step_y_max: float = 0.20
     max_yaw_step: float = 0.25
     swing_speed: float = 1.2
+    leg_reach: float = math.inf
     swing_dcm_gain: float = 0.0
     weight_offset: tuple[float, float] = (100.0, 100.0)
     weight_step: tuple[float, float] = (1.0, 1.0)
@@ -110,6 +118,8 @@ class PlannerConfig:
         if not self.step_x_min <= 0.0 <= self.step_x_max:
             raise InputError("step_x_min <= 0 <= step_x_max is required (stepping in place must be allowed)")
         _positive("max_yaw_step", self.max_yaw_step)
+        if not (float(self.leg_reach) > 0.0):
+            raise InputError(f"leg_reach={self.leg_reach} but must be > 0 (inf: no hip reach bound)")
         if not (float(self.swing_speed) > 0.0):
             raise InputError(f"swing_speed={self.swing_speed} but must be > 0 (inf: no reach bound)")
         for name in ("weight_offset", "weight_step"):

@@ -172,6 +172,7 @@ class DCMStepPlanner:
         self._t_max = float(cfg.t_max)
         self._h_first = (0.0, 0.0, 0.0, 0.0)  # the first step's kinematic bounds as built (h[:4])
         self._swing_origin: tuple[float, float] | None = None
+        self._hip: tuple[float, float] | None = None  # the swing hip at touchdown (set_hip_reach)
         self._swing_now: tuple[float, float] | None = None
         self._T_ref = float(cfg.step_duration)
         self._jit = use_jit(jit)
@@ -424,6 +425,15 @@ class DCMStepPlanner:
         self._swing_now = self._swing_origin
         self._T_ref = float(self.config.step_duration)
 
+    def set_hip_reach(self, hip) -> None:
+        """The swing hip's predicted position at touchdown (world ``(x, y)`` [m]; None: no hip reach bound).
+
+        Until the next call, the first foothold of every plan stays within ``config.leg_reach`` of ``hip`` along
+        each axis of the stance heading frame, after the kinematic limits and the swing reach (where they do not
+        meet, the point of those nearest the hip's interval). The controller gives it every tick.
+        """
+        self._hip = None if hip is None else (float(hip[0]), float(hip[1]))
+
     def set_swing_position(self, position) -> None:
         """The swing foot's present horizontal position (world ``(x, y)`` [m]) for ``config.swing_dcm_gain``.
 
@@ -447,6 +457,13 @@ class DCMStepPlanner:
         if origin is not None and math.isfinite(reach):
             x_lo, x_hi = _cut(x_lo, x_hi, ox - reach, ox + reach)
             y_lo, y_hi = _cut(y_lo, y_hi, oy - reach, oy + reach)
+        hip, r_leg = self._hip, self.config.leg_reach
+        if hip is not None and math.isfinite(r_leg):  # the swing leg's kinematic reach from its hip at touchdown
+            c, s = math.cos(yaw), math.sin(yaw)
+            dx, dy = hip[0] - p0x, hip[1] - p0y
+            hx, hy = c * dx + s * dy, -s * dx + c * dy
+            x_lo, x_hi = _cut(x_lo, x_hi, hx - r_leg, hx + r_leg)
+            y_lo, y_hi = _cut(y_lo, y_hi, hy - r_leg, hy + r_leg)
         h = self.qp.h
         h[0], h[1], h[2], h[3] = x_hi, y_hi, -x_lo, -y_lo
         # The swing leg's push on the DCM (config.swing_dcm_gain): (1 - kappa) p_1 + b_1 - b_0 eta = -kappa o.

@@ -60,6 +60,18 @@ class WBCConfig:
             40 (the QP's accelerations are then the predicted true motion) and ``p_des = p_cmd``. ``"both"``:
             the equations as printed, which counts the disturbance twice (the swing foot is pushed against
             the estimated force by as much as the force pushes it; measured in docs/wbc.md).
+        joint_limit_margin: width of the zone inside each leg joint's position limits where the joint-limit
+            task acts [rad]; 0 (default) disables it. Not in the paper, whose QP has no joint limits: in fast
+            recovery steps BRUCE's knee was driven through its straight stop (to +0.2 rad past 0, the soft
+            MuJoCo limit) and the 5-DoF leg then reached with its hip yaw (to 1.0-1.7 rad), see
+            docs/walking_diagnosis.md, section 13. In the zone, the joint's acceleration is asked for
+            ``kp_joint_limit (q_b - q) - kd_joint_limit qd`` with ``q_b`` the zone's inner edge, weighted by
+            ``w_joint_limit`` times the depth into the zone over its width (0 at the inner edge, full at the
+            limit and beyond), so the task switches on continuously.
+        joint_limit_lookahead: the zone test is made at ``q + lookahead * qd`` [s], so that a joint running
+            into its limit is braked in time (BRUCE's swing knee reached its straight stop at 28 rad/s).
+        w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
+        kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
         solver: qpsolvers backend of the QP.
         qp_form: ``"full"``: eq 39 as written, accelerations and forces (28 variables for BRUCE) with the six
             dynamics rows as equalities; ``"condensed"`` (default, measured faster: docs/benchmarks.md): the
@@ -91,5 +103,10 @@ class WBCConfig:
     decoupled_dynamics: bool = False
     stance_estimate_in_dynamics: bool = False
     swing_compensation: str = "projected"
+    joint_limit_margin: float = 0.0
+    joint_limit_lookahead: float = 0.03
+    w_joint_limit: float = 100.0
+    kp_joint_limit: float = 400.0
+    kd_joint_limit: float = 40.0
     solver: str = "daqp"
     qp_form: str = "condensed"

@@ -369,15 +369,21 @@ class WeightedWBC:
             raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
         condensed = cfg.qp_form == "condensed"
         compensate_swing = compensate_swing and tau_ext_swing is not None
+        limits = self._joint_limit_rows() if cfg.joint_limit_margin > 0.0 else None
         if self._jit:
+            # with joint-limit rows the kernel stops before condensing: the rows are added to P, q first
             w_des, swing_acc_des, compensation, done = self._build_compiled(
-                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, condensed
+                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, condensed and limits is None
             )
         else:
             w_des, swing_acc_des, compensation = self._build_numpy(
                 stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing
             )
             done = False
+        if limits is not None:
+            idx, w, a = limits
+            self.qp.P[idx, idx] += w
+            self.qp.q[idx] -= w * a
         if contact_mask is not None:
             self._zero_untouched(stance, contact_mask, condensed and done)
         if condensed and done:
@@ -587,6 +593,29 @@ class WeightedWBC:
             if reduced:
                 self.reduced_qp.lb[c - nv : c - nv + 3] = 0.0
                 self.reduced_qp.ub[c - nv : c - nv + 3] = 0.0
+
+    def _joint_limit_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The joint-limit task (``config.joint_limit_margin``): ``(variable indices, weights, accelerations)``.
+
+        For each leg joint inside the zone of width ``m`` at either position limit, the cost
+        ``w (qdd - a)^2`` with ``a = kp (q_b - q) - kd qd``, ``q_b`` the zone's inner edge and
+        ``w = w_joint_limit * min(1, depth / m)``, the depth taken at ``q + joint_limit_lookahead qd``; None when no
+        joint is in a zone.
+        """
+        cfg, robot = self.config, self.robot
+        m = float(cfg.joint_limit_margin)
+        q, qd = robot.q[7:], robot.v[6:]
+        lo, hi = robot.q_lower + m, robot.q_upper - m
+        q_ahead = q + cfg.joint_limit_lookahead * qd  # a joint running at its limit is caught before the zone
+        depth = np.maximum(q_ahead - hi, lo - q_ahead)  # > 0 inside a zone (or beyond the limit)
+        active = depth > 0.0
+        if not active.any():
+            return None
+        j = np.flatnonzero(active)
+        edge = np.where(q_ahead[j] > hi[j], hi[j], lo[j])
+        w = cfg.w_joint_limit * np.minimum(1.0, depth[j] / m)
+        a = cfg.kp_joint_limit * (edge - q[j]) - cfg.kd_joint_limit * qd[j]
+        return 6 + j, w, a
 
     def _solve_condensed(self, condensed: bool = False) -> QPResult:
         """Solve the filled QP in its condensed form (``config.qp_form``, :func:`~momentum_wbc.wbc._kernels.condense`).
