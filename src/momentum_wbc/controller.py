@@ -162,8 +162,14 @@ class ControllerConfig:
             ``kd_swing = 40``, ``w_swing = 100`` (paper: 100, 25, 10). At the paper's swing gains BRUCE's foot
             lags its quintic by 1.8 cm (median per step) at mean swing speeds up to 0.6 m/s and by 4-11 cm
             above 1.2 m/s; the lagging foot lands short or scuffs, and a 0 -> 0.3 m/s command falls. With
-            these it lags 1.0 cm and 1.5 cm (docs/walking_diagnosis.md). All three modes share them.
-        planner: planner configuration.
+            these it lags 1.0 cm and 1.5 cm (docs/walking_diagnosis.md). All three modes share them. And the
+            joint-limit task (``joint_limit_margin = 0.15`` rad, ``w_joint_limit = 1e4``; not in the paper):
+            in fast recovery steps the knee was driven through its straight stop and the leg then reached with
+            its hip yaw (docs/walking_diagnosis.md, section 13).
+        planner: planner configuration. Default: the paper's (section 4.1) except what BRUCE's legs allow,
+            measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18),
+            ``step_y_max = 0.28`` m (BRUCE's controller 0.20; hip roll +-pi/4 reaches further), the leg reach
+            ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s.
         drift: the DCM-drift estimate given to the planner (:mod:`momentum_wbc.planner.drift`): the planner
             sees ``xi + u`` with ``u`` the per-step mean of the DCM motion eq 20 does not explain (a constant
             external force, the legs' swing moment), in every mode. Not in the paper (issue #12's lever
@@ -243,8 +249,14 @@ class ControllerConfig:
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
-    wbc: WBCConfig = field(default_factory=lambda: WBCConfig(kp_swing=400.0, kd_swing=40.0, w_swing=100.0))
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    wbc: WBCConfig = field(
+        default_factory=lambda: WBCConfig(
+            kp_swing=400.0, kd_swing=40.0, w_swing=100.0, joint_limit_margin=0.15, w_joint_limit=1e4
+        )
+    )
+    planner: PlannerConfig = field(
+        default_factory=lambda: PlannerConfig(t_min=0.15, step_y_max=0.28, leg_reach=0.14, swing_speed=2.0)
+    )
     drift: DCMDriftConfig = field(default_factory=DCMDriftConfig)
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
     com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))
@@ -816,7 +828,12 @@ class BipedController:
             obs_info["stance_compensation"] = tau_st[:6]
         if self.config.force_feedforward and self.com_observer is not None:  # for the next tick's planner
             w = obs_info["com_wrench"] if "com_wrench" in obs_info else obs_info["planner_wrench"]
-            self._f_plan = (float(w[0]), float(w[1]))
+            fx, fy = float(w[0]), float(w[1])
+            if self.mode == "proposed" and tau_sw is not None:
+                # The leg observer's swing-foot force is the swing task's to compensate (eq 33) and ends at
+                # touchdown: the footholds lean into the rest of the CoM-level force only.
+                fx, fy = fx - float(tau_sw[0]), fy - float(tau_sw[1])
+            self._f_plan = (fx, fy)
             self._f_comp = (float(tau_st[0]), float(tau_st[1])) if tau_st is not None else (0.0, 0.0)
 
         # --- WBC

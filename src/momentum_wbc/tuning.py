@@ -161,6 +161,8 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         step_x_max=pl.step_x_max * lam,
         step_y_min=min(pl.step_y_min * lam, width),
         step_y_max=max(pl.step_y_max * lam, width),
+        leg_reach=pl.leg_reach * lam,
+        swing_speed=pl.swing_speed * sv,
     )
     swing = dataclasses.replace(
         base.swing,

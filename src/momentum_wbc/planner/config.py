@@ -51,9 +51,12 @@ class PlannerConfig:
             position (:meth:`DCMStepPlanner.set_swing_origin`), the first foothold is kept within
             ``swing_speed * T_ref`` of it along each heading-frame axis, ``T_ref`` being the step's latest
             planned duration (at least ``t_min``) [m/s]. Not in the paper. Default 1.2 m/s: the mean swing
-            speed up to which BRUCE's foot lands within 2 cm of its target; at 1.5-2 m/s it lags 8-14 cm and
-            the step ends (touchdown or timeout) with the foot far short of the foothold, the fall mechanism
-            of the torso pushes (docs/walking_diagnosis.md). ``inf`` disables it (the paper's bounds only).
+            speed up to which BRUCE's foot landed within 2 cm of its target on model 0.1.0 (every leg joint
+            clipped at 10.5 N m); at 1.5-2 m/s it lagged 8-14 cm and the step ended (touchdown or timeout) with
+            the foot far short of the foothold (docs/walking_diagnosis.md). With model 0.2.0's hip and knee
+            torques (21 N m) the median landing error is 1.4 cm (p90 5.8 cm) at 1.6-2.0 m/s and 4.7 cm above:
+            the controller's default is 2.0 (``ControllerConfig.planner``). ``inf`` disables it (the paper's
+            bounds only).
         leg_reach: the legs' kinematic reach [m]: when the controller gives the planner the swing hip's
             predicted position at touchdown (:meth:`DCMStepPlanner.set_hip_reach`), the first foothold is kept
             within ``leg_reach`` of it along each heading-frame axis. Not in the paper, whose bounds are relative
