@@ -28,7 +28,7 @@ def make_config(overrides: str) -> ControllerConfig:
     cfg = ControllerConfig()
     for item in (x for x in overrides.split(";") if x):
         key, value = item.split("=", 1)
-        val = ast.literal_eval(value)
+        val = float(value) if value in ("inf", "-inf") else ast.literal_eval(value)
         if "." in key:
             sub, name = key.split(".", 1)
             cfg = dataclasses.replace(cfg, **{sub: dataclasses.replace(getattr(cfg, sub), **{name: val})})

@@ -441,3 +441,21 @@ def test_planner_leans_into_a_known_torso_force(mode):
     assert robot.com[2] > 0.3
     assert abs(np.mean(shift) - expected) < 0.25 * expected, (np.mean(shift), expected)
     assert abs(np.mean(drift)) < 0.4 * expected, np.mean(drift)
+
+
+def test_stepping_in_place_stays_near_its_start_with_the_path_p_term():
+    """Zero command as a step at 0.5 s (the battery's ``cmd in-place`` case, truth state), proposed mode, 4 s,
+    with the gated path P term on (``path_proportional_gain=2.5``, an option, off by default):
+    the CoM's largest horizontal distance from where it stood when told to walk. The excursion is the start:
+    the velocity and path integrals learn the gait's forward bias (0.1-0.13 m/s) over about 2 s, and without
+    the term the robot marches 13.4 cm away by 2.5 s; with it 9.3 cm at 1.58 s (docs/walking_diagnosis.md,
+    section 13). Bound: 11 cm."""
+    cfg = scenario_defaults("walk", controller="proposed", duration=4.5, command=(0.0, 0.0, 0.0), command_ramp=0.0,
+                            controller_config=ControllerConfig(path_proportional_gain=2.5))  # fmt: skip
+    res = run_scenario(cfg)
+    assert not res.summary["fell"]
+    log = res.log
+    walk = log["t"] >= cfg.walk_start
+    com = log["com"][walk, :2]
+    excursion = float(np.linalg.norm(com - com[0], axis=1).max())
+    assert excursion < 0.11, excursion

@@ -101,3 +101,51 @@ def test_planner_leans_into_a_constant_force_instead_of_walking_away():
     v_comp = _lipm_walk(6.0, compensate=True)
     assert v_plain > 0.05
     assert abs(v_comp) < 0.01
+
+
+def _feed_profile(est, rs, omega, xi0=(0.0, 0.0)):
+    """One step with the drift ``rs[k]`` (m/s, x only) at tick ``k``, about the CoP at the origin."""
+    xi = np.array(xi0, dtype=float)
+    for r in rs:
+        est.update(float(xi[0]), float(xi[1]), 0.0, 0.0)
+        xi = -np.array((r, 0.0)) / omega + (xi + np.array((r, 0.0)) / omega) * math.exp(omega * DT)
+    return xi
+
+
+def test_endpoint_weighting_matches_the_end_of_step_effect():
+    """``weighting="endpoint"``: for a constant drift the same ``u`` as the mean; for a drift in the first half
+    of the step only, the constant shift with the same effect on the DCM at the step's end (eq 21), which the
+    plain mean underrates."""
+    omega, n = 5.18, 120
+    T = n * DT
+    mean = DCMDriftEstimator(omega, DT, DCMDriftConfig(gain=1.0, skip_first=False))
+    end = DCMDriftEstimator(omega, DT, DCMDriftConfig(gain=1.0, skip_first=False, weighting="endpoint"))
+    for est in (mean, end):
+        _feed_profile(est, [0.2] * n, omega)
+        assert est.touchdown()[0] == pytest.approx(0.2 / omega, rel=1e-2)
+    mean = DCMDriftEstimator(omega, DT, DCMDriftConfig(gain=1.0, skip_first=False))
+    end = DCMDriftEstimator(omega, DT, DCMDriftConfig(gain=1.0, skip_first=False, weighting="endpoint"))
+    rs = [0.2] * (n // 2) + [0.0] * (n // 2)
+    xi_end = _feed_profile(end, rs, omega)[0]
+    _feed_profile(mean, rs, omega)
+    u_end, u_mean = end.touchdown()[0], mean.touchdown()[0]
+    # the constant shift u that moves the DCM from 0 to xi_end over T: xi_end = u (e^{omega T} - 1)
+    assert u_end == pytest.approx(xi_end / (math.exp(omega * T) - 1.0), rel=2e-2)
+    # T = 0.24 s: the mean is 1.3 times short of it, 2 e^{omega T / 2} / (e^{omega T / 2} + 1)
+    ratio = 2.0 * math.exp(omega * T / 2) / (math.exp(omega * T / 2) + 1.0)
+    assert u_mean == pytest.approx(0.1 / omega, rel=2e-2)
+    assert u_end / u_mean == pytest.approx(ratio, rel=2e-2)
+
+
+def test_warm_start_takes_the_first_steps_mean():
+    """``warm_start``: the first used step sets ``u`` (gain 1), the second halves, then the smoothing gain; the
+    first step after a reset is used with ``skip_first=False``."""
+    omega = 5.18
+    est = DCMDriftEstimator(omega, DT, DCMDriftConfig(gain=0.25, skip_first=False, warm_start=True))
+    xi = _feed_step(est, 100, (0.2, 0.0), omega)
+    assert est.touchdown()[0] == pytest.approx(0.2 / omega, rel=1e-2)
+    assert est.last_step[0] == pytest.approx(0.2 / omega, rel=1e-2)
+    _feed_step(est, 100, (0.4, 0.0), omega, xi0=xi)
+    assert est.touchdown()[0] == pytest.approx(0.3 / omega, rel=1e-2)
+    with pytest.raises(ValueError):
+        DCMDriftConfig(weighting="median")

@@ -94,6 +94,24 @@ class ControllerConfig:
             0.19 m stance fell (docs/walking_diagnosis.md). 0 lifts off at once (the previous behaviour).
         start_shift_offset: lateral distance of the shifted CoM reference from the stance foot's centre,
             towards the other foot [m]; 0.031 m is the nominal DCM offset ``w / (1 + sigma)`` of eq 22.
+        start_dcm_tolerance: finite: the first foot lifts off as soon as the measured DCM is within this
+            distance of the shift target along the line between the feet (no farther than
+            ``start_shift_offset + start_dcm_tolerance`` from the stance foot's centre) [m], or at
+            ``start_shift_timeout``. The CoM lags the smoothstep reference: at the end of the 0.3 s shift
+            BRUCE's DCM was 5.3 cm from the stance foot (target 3.1 cm); eq 21 grew that to 9 cm by
+            touchdown, the first step went to the 0.20 m width bound and the whole stepping-in-place gait
+            sat 4-5 cm to the side for 2 s (docs/walking_diagnosis.md, section 13). The DCM, not the CoM, is
+            the state eq 23 plans from, and reaching it while the CoM is still moving keeps the CoM nearer
+            the middle. ``inf`` (default): lift off at ``start_shift_time``, the previous rule. 0.005 m
+            with ``start_shift_feedforward``: stepping in place lifts off 0.09 s into the shift, the first
+            step lands at its nominal place (-7.0 cm across, 1.6 cm from the shift target along) and the CoM
+            stays within 1 cm across, but BRUCE then survives a 6 N forward torso push for 0.7 s at 0 of 6
+            onsets (2.0-2.4 s) against 2-3 of 6 with the previous start, so it is off by default
+            (docs/walking_diagnosis.md, section 13).
+        start_shift_timeout: with a finite ``start_dcm_tolerance``, the latest lift-off after
+            :meth:`BipedController.start_walking` [s].
+        start_shift_feedforward: give the weight shift's CoM reference the smoothstep's velocity and
+            acceleration along the line between the feet (default False: the position alone, as before).
         touchdown_min_points: contact points of the swing foot whose switches must close for it to count as
             touching (BRUCE: 1 of its toe and heel; a flat foot with corners can ask for more, momentum_wbc.tuning).
         early_touchdown_points: before the planned duration is over, the points that must touch for the
@@ -151,9 +169,34 @@ class ControllerConfig:
             the paper; 0 disables it.
         path_proportional_gain: proportional gain on the same position error [1/s], added to the planner's
             command at every re-plan (heading frame, within ``velocity_correction_limit``, errors beyond
-            ``path_window`` not used). 0 (default) disables it. 2.5 1/s halves the stepping-in-place excursion
-            (13-15 -> 7-9 cm) but BRUCE then falls under a 6 N forward torso push it otherwise survives
-            (docs/walking_diagnosis.md, section 11).
+            ``path_window`` not used), while ``path_proportional_gate`` is open. The per-step velocity and
+            path integrals learn the gait's bias (0.1-0.13 m/s forward while stepping in place) over about
+            2 s, and the robot walked 13-14 cm away meanwhile; 2.5 1/s (along the heading,
+            ``path_proportional_lateral``) brings that to 8-9 cm (docs/walking_diagnosis.md, sections 11 and
+            13). Ungated it felled BRUCE under a 6 N forward torso push it otherwise survives. 0 (default)
+            disables it: gated and along the heading, the swing-push grid was 53/60 (52 without) and the 6 N
+            push survived at 5 of 6 onsets (2-3 without), but with it the standard WBC survives the early 5 N
+            swing push that ``test_paper_ordering_under_the_5N_swing_push`` has it fall under, and one plan's
+            first foothold of ``test_first_foothold_stays_within_the_swing_foots_reach`` sat 24 mm beyond the
+            swing foot's reach (the command then changes at every re-plan, so the planner rebuilds its QP every
+            tick); walking while turning tracked 2 cm worse.
+        path_proportional_gate: the P term acts only while the last completed step's own mean DCM residual
+            (``DCMDriftEstimator.last_step``, ``r / omega``) is within this distance of the drift estimate it
+            started from [m]: a force the estimate has not learnt shows there first (a 6 N torso push: 4.5 cm
+            against 1-1.6 cm between unpushed steps, the lateral residual alternating with the stance side),
+            and the gate stays closed while the estimate follows the residual up and back down, two to three
+            steps after the push. Without a gate the term pulled the footholds back against the recovery
+            from that push and BRUCE fell (docs/walking_diagnosis.md, sections 11 and 13). It is measured
+            from the DCM, so it is the same in every mode. ``inf``: no gate.
+        path_proportional_lateral: the P term's gain across the heading, as a fraction of
+            ``path_proportional_gain`` (default 0: along the heading only). Across (1.0, and 0.4), it felled
+            mode ``com`` walking at 0.2 m/s under a constant 3 N sideways torso force with the force
+            feed-forward (``tests/test_behaviour.py::test_planner_leans_into_a_known_torso_force``): the
+            first step's lateral error (4-5 cm, the weight shift's) had it commanding 0.11 m/s sideways when
+            the force came. The sideways cases' path deviation is mostly the sagittal march
+            (docs/walking_diagnosis.md, section 13), which the term along the heading removes; along only,
+            the 6 N forward torso push was survived at 5 of 6 onsets (3 of 6 with 1.0). With 1.0 the battery's
+            command cases track 1-2 cm better, walking while turning most (docs/walking_diagnosis.md).
         path_window: path errors larger than this are not integrated [m] (a push being recovered).
         velocity_integral_window: steps whose mean velocity differs from the command by more than this are
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
@@ -224,6 +267,9 @@ class ControllerConfig:
     touchdown_grace: float = 0.0
     start_shift_time: float = 0.3
     start_shift_offset: float = 0.031
+    start_dcm_tolerance: float = math.inf
+    start_shift_timeout: float = 1.0
+    start_shift_feedforward: bool = False
     replan_stop: float = 0.05
     swing: SwingConfig = field(default_factory=lambda: SwingConfig(touchdown_velocity=(0.0, 0.0, -0.3)))
     velocity_integral_gain: float = 0.1
@@ -232,6 +278,8 @@ class ControllerConfig:
     path_integral_gain: float = 0.3
     path_window: float = 0.15
     path_proportional_gain: float = 0.0
+    path_proportional_gate: float = 0.025
+    path_proportional_lateral: float = 0.0
     compensate_stance: bool = True
     stance_compensation_source: str = "leg"
     stance_compensation_bandwidth: float = 0.0
@@ -311,12 +359,14 @@ class BipedController:
         #: the commanded path (world x, y) the CoM should follow while walking [m], None before walking
         self.path: np.ndarray | None = None
         self._path_integral = np.zeros(2)
+        self._path_p_open = True  # config.path_proportional_gate: no push seen in the last step's DCM residual
         self._td_com = None
         self._td_time = 0.0
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
         self._initialized = False
         self._shift: tuple[float, np.ndarray, np.ndarray] | None = None  # (start time, from, to) of the weight shift
+        self._shift_dir = (0.0, 0.0)  # unit vector from the first stance foot to the other foot (world x, y)
         self._t_last = -math.inf
         # Constants of the hot path: contact-point offsets (foot frame) per foot, the contact-point centre of a
         # foot (foot frame) and the stance masks.
@@ -351,18 +401,43 @@ class BipedController:
             d = other - stance
             n = float(np.linalg.norm(d))
             target = stance + (d / n) * min(self.config.start_shift_offset, 0.5 * n) if n > 1e-9 else stance
+            self._shift_dir = (float(d[0] / n), float(d[1] / n)) if n > 1e-9 else (0.0, 0.0)
             self._shift = (t, robot.com[:2].copy(), target)
             return
         self._lift_off(t)
 
+    def _shift_done(self, t: float) -> bool:
+        """The weight shift is over: ``start_shift_time`` passed and the DCM reached the target (or timeout)."""
+        cfg = self.config
+        t_s, _, target = self._shift
+        if not math.isfinite(cfg.start_dcm_tolerance):
+            return t - t_s >= cfg.start_shift_time
+        if t - t_s >= cfg.start_shift_timeout:
+            return True
+        robot = self.robot
+        st = 1 - FEET.index(cfg.gait.first_swing)
+        stance = self._foot_center(st)[:2]
+        d = self._foot_center(1 - st)[:2] - stance
+        n = float(np.linalg.norm(d))
+        if n < 1e-9:
+            return True
+        xi = robot.com[:2] + robot.vcom[:2] / self.omega
+        # the DCM's distance from the stance foot towards the other foot, against the target's
+        reach = float(np.dot(xi - stance, d)) / n
+        return reach <= float(np.dot(target - stance, d)) / n + cfg.start_dcm_tolerance
+
     def _lift_off(self, t: float) -> None:
         """Start the gait's first step at ``t``."""
         g = self.gait
+        # The commanded path starts where the CoM stood when the walk was asked for, not where the weight shift
+        # left it (up to 3-4 cm to the side): the shift is part of walking in place, not a path error to undo.
+        origin = self._shift[1] if self._shift is not None else self.robot.com[:2]
         self._shift = None
         g.start()
         self.drift.reset()
+        self._path_p_open = True
         self._td_com = None
-        self.path = self.robot.com[:2].copy()
+        self.path = np.array(origin, dtype=float)
         if g.advance(t, True, True) == EVENT_START:
             self._begin_step(t)
 
@@ -440,7 +515,7 @@ class BipedController:
             raise InputError(f"t={t} is before the previous tick's {self._t_last}: time must not go back")
         self._t_last = t
         if not g.walking:
-            if self._shift is not None and t - self._shift[0] >= self.config.start_shift_time:
+            if self._shift is not None and self._shift_done(t):
                 self._lift_off(t)
                 return EVENT_START
             g.set_command(0.0, 0.0, 0.0)
@@ -476,12 +551,29 @@ class BipedController:
         if event == EVENT_TOUCHDOWN or event == EVENT_STAND:
             g.heading = g.target_yaw
             self._update_velocity_correction(t, g.command)
+            u_before = self.drift.u
+            self.drift.last_step = None
             self.drift.touchdown()
+            self._update_path_gate(u_before)
             if event == EVENT_TOUCHDOWN:
                 self._begin_step(t, right if sw == "right" else left)
             else:
                 self._td_com = None
         return event
+
+    def _update_path_gate(self, u_before: tuple[float, float]) -> None:
+        """``config.path_proportional_gate``: open the path P term after a step whose DCM residual was usual.
+
+        A step whose own mean residual (``DCMDriftEstimator.last_step``) differs from the drift estimate it
+        started with by more than the gate met a force the estimate did not know (a push), and so does a step
+        after it until the estimate has followed the residual back: the P term is closed meanwhile. Steps the
+        estimate does not use (the first, a very short one) leave the gate as it was.
+        """
+        last = self.drift.last_step
+        if last is None:
+            return
+        dx, dy = last[0] - u_before[0], last[1] - u_before[1]
+        self._path_p_open = dx * dx + dy * dy <= self.config.path_proportional_gate**2
 
     def _on_edge_above_target(self, contacts: np.ndarray) -> bool:
         """``ControllerConfig.edge_contact_height``: the swing foot touches only with points above its target.
@@ -604,14 +696,15 @@ class BipedController:
             # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
             vc0, vc1 = float(self.velocity_correction[0]), float(self.velocity_correction[1])
             kp = cfg.path_proportional_gain
-            if kp > 0.0 and path is not None:  # P on the path error, heading frame
+            if kp > 0.0 and path is not None and self._path_p_open:  # P on the path error, heading frame
                 ch, sh = math.cos(hd), math.sin(hd)
                 ex, ey = float(path[0]) - float(com[0]), float(path[1]) - float(com[1])
                 ehx, ehy = ch * ex + sh * ey, -sh * ex + ch * ey
                 if abs(ehx) <= cfg.path_window and abs(ehy) <= cfg.path_window:  # not a push being recovered
                     lim = cfg.velocity_correction_limit
                     vc0 = min(max(vc0 + kp * ehx, -lim), lim)
-                    vc1 = min(max(vc1 + kp * ehy, -lim), lim)
+                    if cfg.path_proportional_lateral > 0.0:
+                        vc1 = min(max(vc1 + cfg.path_proportional_lateral * kp * ehy, -lim), lim)
             cmd_plan = (cmd[0] + vc0, cmd[1] + vc1, cmd[2])
             # plan() without its input checks: every argument is a finite float built here (the state was
             # checked by robot.update, t and the command at the top of step()).
@@ -704,12 +797,27 @@ class BipedController:
             self._stand_center = robot.point_pos.mean(axis=0)
         c = self._stand_center
         cx, cy = float(c[0]), float(c[1])
+        vel = acc = None
         if self._shift is not None:  # the weight shift before the first step (smoothstep from -> to)
             t_s, a, b = self._shift
-            s = min(1.0, (t - t_s) / cfg.start_shift_time)
-            s = s * s * (3.0 - 2.0 * s)
+            ts = cfg.start_shift_time
+            u = min(1.0, (t - t_s) / ts)
+            s = u * u * (3.0 - 2.0 * u)
             cx, cy = float(a[0] + s * (b[0] - a[0])), float(a[1] + s * (b[1] - a[1]))
+            if cfg.start_shift_feedforward and u < 1.0:
+                # The smoothstep's velocity and acceleration along the line between the feet: with the position
+                # alone the CoM PD (eq 25) let the CoM lag, 0.6 cm of the 3.9 cm shift done at 0.3 s. Not along
+                # the feet: there the shift is the standing CoM's own settling (under a centimetre), and a
+                # feed-forward put the DCM 0.7 cm ahead of the stance foot at the (early) lift-off, the first
+                # step 5 cm forward (docs/walking_diagnosis.md, section 13).
+                nx, ny = self._shift_dir
+                dist = (b[0] - a[0]) * nx + (b[1] - a[1]) * ny
+                ds, dds = 6.0 * u * (1.0 - u) / ts * dist, (6.0 - 12.0 * u) / (ts * ts) * dist
+                vel = np.array((ds * nx, ds * ny, 0.0))
+                acc = np.array((dds * nx, dds * ny, 0.0))
         com_ref = CoMReference(pos=np.array([cx, cy, c[2] + cfg.com_height]), rot=_rotz(g.heading))
+        if vel is not None:
+            com_ref.vel, com_ref.acc = vel, acc
         return np.ones(robot.n_points, dtype=bool), com_ref, 0
 
     def _observe(self, t: float, stance_mask: np.ndarray, contacts: np.ndarray):

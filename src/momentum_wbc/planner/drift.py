@@ -51,12 +51,29 @@ class DCMDriftConfig:
         gain: step-to-step smoothing ``g`` of the estimate, in (0, 1] (1: the last step's mean alone).
         limit: bound on each component of the shift ``u`` [m]; 0.15 m is the shift of an 18 N force on BRUCE.
         min_step_time: steps shorter than this are not used [s] (a touchdown right after another one).
+        weighting: how a step's residual samples are averaged. ``"mean"``: equally. ``"endpoint"``: by
+            ``e^{omega (T - s)}``, ``s`` the sample's time in the step, i.e. ``u`` is the constant shift whose
+            eq-21 effect on the DCM at the step's end equals that of the measured residual,
+            ``int e^{omega (T - s)} r ds = u (e^{omega T} - 1)``. A residual early in the step moves the
+            end-of-step DCM ``e^{omega T}`` (3.3 on BRUCE) times more than the same residual at its end; BRUCE's
+            residual runs forward early in each step and back late, so the plain mean underrates it and the
+            robot marched forward stepping in place (docs/walking_diagnosis.md, section 13).
+        skip_first: the first step after :meth:`DCMDriftEstimator.reset` is not used (it started from the
+            weight shift of double support with the DCM off its nominal offset; the residual itself does not
+            depend on that, but the step is not a steady one).
+        warm_start: the ``k``-th step used after a reset is folded in with gain ``max(gain, 1 / k)``: the running
+            mean of the steps seen until it reaches the smoothing gain, instead of smoothing from a zero prior,
+            which takes 3-4 steps to reach the estimate (BRUCE marched 4-5 cm per step meanwhile at the start
+            of stepping in place, docs/walking_diagnosis.md, section 13).
     """
 
     enabled: bool = True
     gain: float = 0.5
     limit: float = 0.15
     min_step_time: float = 0.08
+    weighting: str = "mean"
+    skip_first: bool = True
+    warm_start: bool = False
 
     def __post_init__(self):
         if not (math.isfinite(self.gain) and 0.0 < self.gain <= 1.0):
@@ -65,6 +82,8 @@ class DCMDriftConfig:
             raise InputError(f"limit={self.limit} but must be finite and >= 0")
         if not (math.isfinite(self.min_step_time) and self.min_step_time >= 0.0):
             raise InputError(f"min_step_time={self.min_step_time} but must be finite and >= 0")
+        if self.weighting not in ("mean", "endpoint"):
+            raise InputError(f"weighting={self.weighting!r} but must be 'mean' or 'endpoint'")
 
 
 class DCMDriftEstimator:
@@ -93,6 +112,8 @@ class DCMDriftEstimator:
             raise InputError(f"omega={omega}, dt={dt} but both must be finite and > 0")
         self.omega = float(omega)
         self.dt = float(dt)
+        self._endpoint = self.config.weighting == "endpoint"
+        self._decay = math.exp(-self.omega * self.dt)
         self.reset()
 
     def reset(self) -> None:
@@ -100,8 +121,12 @@ class DCMDriftEstimator:
         self._prev: tuple[float, float, float, float] | None = None
         self._sx = self._sy = 0.0
         self._n = 0
+        self._w = 1.0  # e^{-omega s} of the next sample ("endpoint" weighting)
+        self._sw = 0.0  # the sum of the weights
         self._steps = 0
+        self._used = 0  # steps folded into u since the reset
         self.u = (0.0, 0.0)
+        self.last_step: tuple[float, float] | None = None
 
     def update(self, xi_x: float, xi_y: float, p_x: float, p_y: float) -> tuple[float, float]:
         """Record the DCM ``xi`` and the CoP ``p`` planned for the coming period; return the shift ``u`` [m].
@@ -114,8 +139,15 @@ class DCMDriftEstimator:
         if prev is not None:
             w = self.omega
             # trapezoidal: the LIPM term at the period's mean DCM (second-order accurate in dt)
-            self._sx += (xi_x - prev[0]) / self.dt - w * (0.5 * (xi_x + prev[0]) - prev[2])
-            self._sy += (xi_y - prev[1]) / self.dt - w * (0.5 * (xi_y + prev[1]) - prev[3])
+            rx = (xi_x - prev[0]) / self.dt - w * (0.5 * (xi_x + prev[0]) - prev[2])
+            ry = (xi_y - prev[1]) / self.dt - w * (0.5 * (xi_y + prev[1]) - prev[3])
+            if self._endpoint:
+                k = self._w
+                rx, ry = k * rx, k * ry
+                self._sw += k
+                self._w = k * self._decay
+            self._sx += rx
+            self._sy += ry
             self._n += 1
         return self.u
 
@@ -127,12 +159,19 @@ class DCMDriftEstimator:
         cfg = self.config
         n, self._n = self._n, 0
         sx, sy = self._sx, self._sy
-        self._sx = self._sy = 0.0
+        sw = self._sw if self._endpoint else float(n)
+        self._sx = self._sy = self._sw = 0.0
+        self._w = 1.0
         self._steps += 1
-        if self._steps < 2 or n == 0 or n * self.dt < cfg.min_step_time or not cfg.enabled:
+        if self._steps < (2 if cfg.skip_first else 1) or n == 0 or n * self.dt < cfg.min_step_time or not cfg.enabled:
             return self.u
-        k = 1.0 / (self.omega * n)
+        self._used += 1
+        k = 1.0 / (self.omega * sw)
+        #: the completed step's own mean residual ``r / omega`` (world x, y) [m], before smoothing
+        self.last_step = (sx * k, sy * k)
         lim, g = cfg.limit, cfg.gain
+        if cfg.warm_start:
+            g = max(g, 1.0 / self._used)
         ux = self.u[0] + g * (sx * k - self.u[0])
         uy = self.u[1] + g * (sy * k - self.u[1])
         self.u = (min(max(ux, -lim), lim), min(max(uy, -lim), lim))
