@@ -112,6 +112,11 @@ class ControllerConfig:
             :meth:`BipedController.start_walking` [s].
         start_shift_feedforward: give the weight shift's CoM reference the smoothstep's velocity and
             acceleration along the line between the feet (default False: the position alone, as before).
+        path_from_walk_request: the commanded path starts where the CoM stood at
+            :meth:`BipedController.start_walking`, not where the weight shift left it at lift-off (up to 3-4 cm
+            to the side with the DCM start). Default False: with it the 5 mm board-edge case of
+            ``tests/test_terrain.py::test_a_foot_on_a_board_edge_lands_on_both_points`` had one one-point
+            touchdown (docs/walking_diagnosis.md, section 13).
         touchdown_min_points: contact points of the swing foot whose switches must close for it to count as
             touching (BRUCE: 1 of its toe and heel; a flat foot with corners can ask for more, momentum_wbc.tuning).
         early_touchdown_points: before the planned duration is over, the points that must touch for the
@@ -178,8 +183,8 @@ class ControllerConfig:
             push survived at 5 of 6 onsets (2-3 without), but with it the standard WBC survives the early 5 N
             swing push that ``test_paper_ordering_under_the_5N_swing_push`` has it fall under, and one plan's
             first foothold of ``test_first_foothold_stays_within_the_swing_foots_reach`` sat 24 mm beyond the
-            swing foot's reach (the command then changes at every re-plan, so the planner rebuilds its QP every
-            tick); walking while turning tracked 2 cm worse.
+            swing foot's reach (not traced; the command then changes at every re-plan, so the planner rebuilds
+            its QP data every tick); walking while turning tracked 2 cm worse.
         path_proportional_gate: the P term acts only while the last completed step's own mean DCM residual
             (``DCMDriftEstimator.last_step``, ``r / omega``) is within this distance of the drift estimate it
             started from [m]: a force the estimate has not learnt shows there first (a 6 N torso push: 4.5 cm
@@ -270,6 +275,7 @@ class ControllerConfig:
     start_dcm_tolerance: float = math.inf
     start_shift_timeout: float = 1.0
     start_shift_feedforward: bool = False
+    path_from_walk_request: bool = False
     replan_stop: float = 0.05
     swing: SwingConfig = field(default_factory=lambda: SwingConfig(touchdown_velocity=(0.0, 0.0, -0.3)))
     velocity_integral_gain: float = 0.1
@@ -431,7 +437,8 @@ class BipedController:
         g = self.gait
         # The commanded path starts where the CoM stood when the walk was asked for, not where the weight shift
         # left it (up to 3-4 cm to the side): the shift is part of walking in place, not a path error to undo.
-        origin = self._shift[1] if self._shift is not None else self.robot.com[:2]
+        use_request = self.config.path_from_walk_request and self._shift is not None
+        origin = self._shift[1] if use_request else self.robot.com[:2]
         self._shift = None
         g.start()
         self.drift.reset()
