@@ -215,9 +215,9 @@ class ControllerConfig:
             in fast recovery steps the knee was driven through its straight stop and the leg then reached with
             its hip yaw (docs/walking_diagnosis.md, section 13).
         planner: planner configuration. Default: the paper's (section 4.1) except what BRUCE's legs allow,
-            measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18),
-            ``step_y_max = 0.28`` m (BRUCE's controller 0.20; hip roll +-pi/4 reaches further), the leg reach
-            ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s.
+            measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18), the leg
+            reach ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s. (A
+            wider ``step_y_max = 0.28`` cost 2 cm boards 6/10 -> 1/10 and torso cases.)
         drift: the DCM-drift estimate given to the planner (:mod:`momentum_wbc.planner.drift`): the planner
             sees ``xi + u`` with ``u`` the per-step mean of the DCM motion eq 20 does not explain (a constant
             external force, the legs' swing moment), in every mode. Not in the paper (issue #12's lever
@@ -308,9 +308,7 @@ class ControllerConfig:
             kp_swing=400.0, kd_swing=40.0, w_swing=100.0, joint_limit_margin=0.15, w_joint_limit=1e4
         )
     )
-    planner: PlannerConfig = field(
-        default_factory=lambda: PlannerConfig(t_min=0.15, step_y_max=0.28, leg_reach=0.14, swing_speed=2.0)
-    )
+    planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0))
     drift: DCMDriftConfig = field(default_factory=DCMDriftConfig)
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
     com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))
