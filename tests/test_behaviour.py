@@ -363,6 +363,27 @@ def test_touchdown_impacts_do_not_reach_the_com_task():
     assert np.percentile(applied, 99) < 8.0 and max(applied) < 12.0  # ... and kept out of the CoM task
 
 
+def _walk_under_6N_forward_torso_push(robot, ctl):
+    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso from 2.0 to 2.7 s, 4 s in all.
+
+    Yields ``(t, info)`` after each control step, before the plant steps (the caller may stop early).
+    """
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    for _ in range(int(4.0 / ctl.config.dt)):
+        t = plant.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        if 2.0 <= t < 2.7:
+            plant.set_push(plant.base_body_id, np.array([6.0, 0.0, 0.0]))
+        else:
+            plant.clear_push()
+        q, v = plant.state()
+        tau, _, _, info = ctl.step(t, q, v, plant.contacts(), (0.2, 0.0, 0.0))
+        yield t, info
+        plant.step(tau, 2)
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="issue 12, open: with the model 0.2.0 defaults one foothold sits 32 mm beyond the swing reach, not yet "
@@ -377,22 +398,11 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     it; 65 mm without the bound; with ``force_feedforward=True`` (off by default) one backward step after the
     push sat on ``step_x_min`` 3.4 mm beyond the reach."""
     robot = momentum_wbc.load_robot("bruce")
-    plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
     ctl = BipedController(robot, mode="proposed")
     pc = ctl.config.planner
     speed, t_min = pc.swing_speed, pc.t_min
     lift_off, start, T_prev, worst, steps, kinematic_wins = None, None, None, 0.0, 0, 0
-    for _ in range(int(4.0 / ctl.config.dt)):
-        t = plant.time
-        if t >= 0.5:
-            ctl.start_walking(t)
-        if 2.0 <= t < 2.7:
-            plant.set_push(plant.base_body_id, np.array([6.0, 0.0, 0.0]))
-        else:
-            plant.clear_push()
-        q, v = plant.state()
-        tau, _, _, info = ctl.step(t, q, v, plant.contacts(), (0.2, 0.0, 0.0))
+    for t, info in _walk_under_6N_forward_torso_push(robot, ctl):
         g = ctl.gait
         if robot.com[2] < 0.3:  # fallen: what the planner plans for a robot on the ground is not checked
             break
@@ -415,7 +425,6 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
                     worst = max(worst, float(excess.max()))
             if plan is not None:
                 T_prev = plan.T
-        plant.step(tau, 2)
     # the recovery was reached (10 steps, the push from 2.0 s); whether BRUCE walks on is the next test's
     assert steps >= 10
     assert worst < 1e-3
@@ -430,20 +439,8 @@ def test_proposed_walks_on_after_6N_forward_on_the_torso_at_2s():
     standard 5/8, com 6/8, proposed 2/8 (it falls at all four onsets 2.0-2.18 s, after the push's release);
     before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4). Strict: it fails when this is fixed."""
     robot = momentum_wbc.load_robot("bruce")
-    plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
-    ctl = BipedController(robot, mode="proposed")
-    for _ in range(int(4.0 / ctl.config.dt)):
-        t = plant.time
-        if t >= 0.5:
-            ctl.start_walking(t)
-        if 2.0 <= t < 2.7:
-            plant.set_push(plant.base_body_id, np.array([6.0, 0.0, 0.0]))
-        else:
-            plant.clear_push()
-        q, v = plant.state()
-        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), (0.2, 0.0, 0.0))
-        plant.step(tau, 2)
+    for _ in _walk_under_6N_forward_torso_push(robot, BipedController(robot, mode="proposed")):
+        pass
     assert robot.com[2] > 0.3
 
 

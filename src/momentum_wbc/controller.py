@@ -705,12 +705,12 @@ class BipedController:
         ux, uy = self.drift.update(xi_x, xi_y, float(anchor[0]) - fx - kx, float(anchor[1]) - fy - ky)
         ux, uy = ux + fx, uy + fy
         tp = time.perf_counter()
-        if math.isfinite(cfg.planner.leg_reach):
-            self.planner.set_hip_reach(self._hip_at_touchdown(t_in, fx, fy))
         if kappa > 0.0:  # the rest of the swing (planner.swing_dcm_gain)
             sw_pts = robot.point_pos[robot.foot_point_index[0 if g.swing_side == "right" else 1]]
             self.planner.set_swing_position(sw_pts[:, :2].mean(axis=0))
         if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
+            if math.isfinite(cfg.planner.leg_reach):  # only when the planner plans
+                self.planner.set_hip_reach(self._hip_at_touchdown(t_in, fx, fy))
             # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
             # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
             vc0, vc1 = float(self.velocity_correction[0]), float(self.velocity_correction[1])
