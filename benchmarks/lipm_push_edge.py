@@ -29,7 +29,7 @@ MASS = 4.45
 
 
 def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), swing_reach=True,
-             ff_bw: float | None = None, ankle: float = 0.0) -> bool:  # fmt: skip
+             ff_bw: float | None = None, ankle: float = 0.0, hip_reach: bool = False) -> bool:  # fmt: skip
     """One push on the LIPM walker; True if the DCM stays within 0.4 m of the stance foot.
 
     ``ff_bw``: the planner knows the force through a first-order lag of this bandwidth [rad/s] (``inf``: at
@@ -44,7 +44,9 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
     stance, p = "left", np.array([0.0, 0.07])
     swing_from = np.array([0.0, -0.07])
     xi = np.array([0.0, 0.07 - 0.031])
+    com = xi.copy()
     t_step, t = 0.0, 0.0
+    planner_T = cfg.step_duration
     if swing_reach:
         planner.set_swing_origin(swing_from)
     t_end = onset + duration + 3.0
@@ -59,9 +61,19 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
             f_known += (1.0 - math.exp(-ff_bw * DT)) * (d_eff - f_known)
             u_ff = f_known
         u = est.update(float(xi[0]), float(xi[1]), float(p[0] - u_ff[0]), float(p[1] - u_ff[1]))
+        if hip_reach:
+            T_prev = planner_T if t_step > 0.0 else cfg.step_duration
+            tau = max(T_prev - t_step, 0.0)
+            vcom = omega * (xi - com)
+            c_td = p + (com - p) * math.cosh(omega * tau) + vcom / omega * math.sinh(omega * tau)
+            half = 0.5 * cfg.stance_width * (1.0 if stance == "right" else -1.0)  # the swing side's hip
+            planner.set_hip_reach((c_td[0], c_td[1] + half))
         plan = planner.plan(xi + np.array(u) + u_ff, p, 0.0, stance, t_step, command)
+        planner_T = plan.T
         pe = p - d_eff  # the effective CoP: xi_dot = omega (xi - pe)
-        xi = pe + (xi - pe) * math.exp(omega * DT)
+        xi_new = pe + (xi - pe) * math.exp(omega * DT)
+        com = com + omega * DT * (0.5 * (xi + xi_new) - com)
+        xi = xi_new
         t += DT
         t_step += DT
         if np.linalg.norm(xi - p) > 0.4:
@@ -80,6 +92,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--forces", default="6,8,10,12,15")
     ap.add_argument("--onsets", type=int, default=8)
+    ap.add_argument("--controller-bounds", action="store_true",
+                    help="only the controller's default planner bounds (ControllerConfig().planner), "
+                    "with and without the hip's leg reach")  # fmt: skip
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     forces = [float(f) for f in args.forces.split(",")]
@@ -95,13 +110,26 @@ def main() -> None:
     }
     pushes = {"fwd 0.7 s": ((1, 0), 0.7), "back 0.7 s": ((-1, 0), 0.7), "left 0.5 s": ((0, 1), 0.5),
               "right 0.5 s": ((0, -1), 0.5)}  # fmt: skip
+    if args.controller_bounds:
+        from momentum_wbc.controller import ControllerConfig
+
+        ctl = ControllerConfig().planner
+        variants = {
+            "controller, no leg reach": (dataclasses.replace(ctl, leg_reach=math.inf), True, True, None, 0.0,
+                                         False),
+            "controller bounds": (ctl, True, True, None, 0.0, True),
+            "controller + 3 cm CoP": (ctl, True, True, None, 0.03, True),
+            "controller + ff inf + 3 cm CoP": (ctl, True, True, math.inf, 0.03, True),
+            "controller, reach 0.17": (dataclasses.replace(ctl, leg_reach=0.17), True, True, None, 0.0, True),
+        }  # fmt: skip
     for name, (cfg, drift, reach, *ff) in variants.items():
         ff_bw, ankle = (ff[0], ff[1]) if ff else (None, 0.0)
+        hip = bool(ff[2]) if len(ff) > 2 else False
         for pname, (direction, dur) in pushes.items():
             row = []
             for f in forces:
                 ok = sum(survives(cfg, drift, (f * direction[0], f * direction[1]), dur, o, swing_reach=reach,
-                                  ff_bw=ff_bw, ankle=ankle) for o in onsets)  # fmt: skip
+                                  ff_bw=ff_bw, ankle=ankle, hip_reach=hip) for o in onsets)  # fmt: skip
                 row.append(f"{f:g} N: {ok}/{len(onsets)}")
             LOGGER.info("%-22s %-12s %s", name, pname, "  ".join(row))
 

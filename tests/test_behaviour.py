@@ -363,8 +363,8 @@ def test_touchdown_impacts_do_not_reach_the_com_task():
     assert np.percentile(applied, 99) < 8.0 and max(applied) < 12.0  # ... and kept out of the CoM task
 
 
-def _walk_under_6N_forward_torso_push(robot, ctl):
-    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso from 2.0 to 2.7 s, 4 s in all.
+def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0):
+    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso from ``onset`` for 0.7 s, 4 s in all.
 
     Yields ``(t, info)`` after each control step, before the plant steps (the caller may stop early).
     """
@@ -374,7 +374,7 @@ def _walk_under_6N_forward_torso_push(robot, ctl):
         t = plant.time
         if t >= 0.5:
             ctl.start_walking(t)
-        if 2.0 <= t < 2.7:
+        if onset <= t < onset + 0.7:
             plant.set_push(plant.base_body_id, np.array([6.0, 0.0, 0.0]))
         else:
             plant.clear_push()
@@ -384,11 +384,6 @@ def _walk_under_6N_forward_torso_push(robot, ctl):
         plant.step(tau, 2)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 12, open: with the model 0.2.0 defaults one foothold sits 32 mm beyond the swing reach, not yet "
-    "traced (a lateral step on its kinematic limit, which this check does not exempt, is the first suspect)",
-)
 def test_first_foothold_stays_within_the_swing_foots_reach():
     """6 N forward on the torso for 0.7 s while walking: the recovery asks for long steps. Every plan's first
     foothold stays within ``swing_speed * T_ref`` of the swing foot's lift-off point along each axis, ``T_ref``
@@ -396,7 +391,10 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     checked against the foot's own lift-off position, except where the reach and the kinematic step limits do
     not meet and the foothold sits on the kinematic limit (``planner.step_planner._cut``). Measured: 0.0 mm beyond
     it; 65 mm without the bound; with ``force_feedforward=True`` (off by default) one backward step after the
-    push sat on ``step_x_min`` 3.4 mm beyond the reach."""
+    push sat on ``step_x_min`` 3.4 mm beyond the reach. With the model 0.2.0 defaults a backward step after the
+    release sat 32 mm beyond it: eq 23 had shortened the step (0.196 -> 0.168 s) and kept the foothold on the
+    reach written from the longer duration; the planner now re-solves until the plan is within its own reach
+    (``tests/test_planner.py::test_a_plan_that_shortens_its_step_keeps_its_own_reach``)."""
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode="proposed")
     pc = ctl.config.planner
@@ -432,16 +430,23 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
 
 
 @pytest.mark.xfail(strict=True, reason="known regression of the model 0.2.0 defaults, issue 12")
-def test_proposed_walks_on_after_6N_forward_on_the_torso_at_2s():
-    """6 N forward on the torso for 0.7 s from 2.0 s (the loop of the test above): proposed walked on at main
-    before model 0.2.0 and falls with its defaults (at 3.2 s). Measured over onsets (`benchmarks/push_cells.py
-    torso standard,com,proposed "" --cases torso_fwd --force 6 --onsets 2.0,2.06,2.12,2.18,3.0,3.12,3.24,3.36`):
-    standard 5/8, com 6/8, proposed 2/8 (it falls at all four onsets 2.0-2.18 s, after the push's release);
-    before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4). Strict: it fails when this is fixed."""
-    robot = momentum_wbc.load_robot("bruce")
-    for _ in _walk_under_6N_forward_torso_push(robot, BipedController(robot, mode="proposed")):
-        pass
-    assert robot.com[2] > 0.3
+def test_proposed_walks_on_after_6N_forward_on_the_torso_at_any_of_four_onsets():
+    """6 N forward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s (the loop of the test above): proposed
+    walked on at 2.0 s at main before model 0.2.0 and falls with its defaults. Measured over onsets in the
+    scenario runner (`benchmarks/push_cells.py torso standard,com,proposed "" --cases torso_fwd --force 6 --onsets
+    2.0,2.06,2.12,2.18,3.0,3.12,3.24,3.36`): standard 5/8, com 6/8, proposed 2/8 (it falls at all four onsets
+    2.0-2.18 s, after the push's release); before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4).
+    In this loop (walking from 0.5 s, another phase of the gait at the push than the scenario's) proposed walks
+    at 2.0, 2.06 and 2.12 s and falls at 2.18 s since the planner keeps its own swing reach (standard 3/4, com
+    4/4): one onset would pass by chance, so all four must walk. Strict: it fails when this is fixed."""
+    survived = []
+    for onset in (2.0, 2.06, 2.12, 2.18):
+        robot = momentum_wbc.load_robot("bruce")
+        for _ in _walk_under_6N_forward_torso_push(robot, BipedController(robot, mode="proposed"), onset):
+            if robot.com[2] < 0.3:
+                break
+        survived.append(robot.com[2] > 0.3)
+    assert all(survived), survived
 
 
 @pytest.mark.parametrize("mode", ["com", "proposed"])

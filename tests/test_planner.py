@@ -411,6 +411,39 @@ def test_swing_reach_bounds_the_first_foothold(jit):
 
 
 @pytest.mark.parametrize("jit", [False, True])
+def test_a_plan_that_shortens_its_step_keeps_its_own_reach(jit, monkeypatch):
+    """Eq 23 optimizes the duration with the footholds, and the swing reach is written from the previous plan's
+    duration (``step_duration`` before the first): a plan that shortens the step must still leave its first
+    foothold within ``swing_speed * max(T, t_min)`` of the lift-off point, unless the foothold sits on the
+    kinematic limit (where the two bounds do not meet). The planner re-solves with the new duration
+    (``step_planner._REACH_ITERATIONS``); without it the excess is 9 cm on this grid (checked below), and
+    32 mm on the robot in ``tests/test_behaviour.py::test_first_foothold_stays_within_the_swing_foots_reach``."""
+    import itertools
+
+    import momentum_wbc.planner.step_planner as sp
+
+    v = 1.0
+    cfg = PlannerConfig(swing_speed=v, t_min=0.15)
+    p0, o = np.array([0.0, -0.07]), np.array([0.15, 0.07])  # lift-off ahead of the stance foot
+
+    def worst_excess():
+        worst = 0.0
+        for dx, t0 in itertools.product(np.linspace(-0.12, 0.12, 13), (0.0, 0.05, 0.1)):
+            planner = DCMStepPlanner(cfg, jit=jit)
+            planner.set_swing_origin(o)
+            plan = planner.plan(p0 + np.array([dx, 0.035]), p0, 0.0, "right", t0, (0.2, 0.0, 0.0))
+            step_x = plan.footholds[0, 0] - p0[0]
+            if min(abs(step_x - cfg.step_x_min), abs(step_x - cfg.step_x_max)) < 1e-6:
+                continue
+            worst = max(worst, float(np.max(np.abs(plan.footholds[0] - o) - v * max(plan.T, cfg.t_min))))
+        return worst
+
+    assert worst_excess() < 1e-6
+    monkeypatch.setattr(sp, "_REACH_ITERATIONS", 0)
+    assert worst_excess() > 0.05  # the case this test is about occurs on the grid
+
+
+@pytest.mark.parametrize("jit", [False, True])
 def test_swing_dcm_gain_enters_the_first_step_constraint(jit):
     """``PlannerConfig.swing_dcm_gain``: the first step's DCM at touchdown is eq 21's plus ``kappa (p_1 - o)``
     with ``o`` the swing foot's present position, ``p_1 + b_1 = dcm_end + kappa (p_1 - o)`` (``dcm_end`` is eq 21's

@@ -136,6 +136,8 @@ class ControllerConfig:
         replan_stop: stop re-planning this long before the planned touchdown [s] (BRUCE: 0.05).
         compensate_stance: mode ``"proposed"`` passes the stance-leg estimate to the CoM task (eq 27); False
             keeps only the swing-leg compensation (an ablation of the paper's method).
+        compensate_swing: mode ``"proposed"`` passes the swing-leg estimate to the swing-foot task (eq 33);
+            False keeps only the stance-side compensation (the other ablation).
         stance_compensation_source: mode ``"proposed"``: what the CoM task (eq 27) compensates. ``"leg"``
             (the paper): the leg observer's stance-side estimate; ``"com_wrench"``: the CoM-wrench observer
             (``com_observer``) run alongside the leg observer, the total external wrench at the CoM, which
@@ -293,6 +295,7 @@ class ControllerConfig:
     path_proportional_gate: float = 0.025
     path_proportional_lateral: float = 0.0
     compensate_stance: bool = True
+    compensate_swing: bool = True
     stance_compensation_source: str = "leg"
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
@@ -884,7 +887,7 @@ class BipedController:
                 tau_st = self._stance_filter.update(tau_st).copy()
             if cfg.stance_touchdown_hold > 0 and tau_st is not None:
                 tau_st = self._touchdown_hold(t, contacts, tau_st)
-            return tau_st, est.tau_ext_swing, info
+            return tau_st, (est.tau_ext_swing if cfg.compensate_swing else None), info
         if self.com_observer is not None:
             w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
             tau_st = np.zeros(robot.nv)

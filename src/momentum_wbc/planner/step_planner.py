@@ -175,6 +175,7 @@ class DCMStepPlanner:
         self._hip: tuple[float, float] | None = None  # the swing hip at touchdown (set_hip_reach)
         self._swing_now: tuple[float, float] | None = None
         self._T_ref = float(cfg.step_duration)
+        self._o_local: tuple[float, float] | None = None  # the lift-off point in the stance frame, see _reach_lags
         self._jit = use_jit(jit)
         if self._jit:
             self._consts = _kernels.planner_constants(cfg)
@@ -409,6 +410,12 @@ class DCMStepPlanner:
         h_eta[1] = -eta_lo
         res = qp.solve()
         x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
+        for _ in range(_REACH_ITERATIONS):
+            if not self._reach_lags(x, res):
+                break
+            self._apply_reach(p0x, p0y, yaw)
+            res = qp.solve()
+            x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         plan = self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
         self._T_ref = plan.T
         return plan
@@ -419,7 +426,8 @@ class DCMStepPlanner:
         Until the next call, the first foothold of every plan stays within ``config.swing_speed * T_ref`` of
         ``origin`` along each axis of the stance heading frame (intersected with the kinematic limits of eq 23),
         ``T_ref`` being the latest planned duration of this step (``step_duration`` until the first plan), at
-        least ``t_min``. Both the NumPy and the compiled path apply it (in Python, to the QP's ``h``).
+        least ``t_min``. Both the NumPy and the compiled path apply it (in Python, to the QP's ``h``), and a plan
+        that shortens the step past that reach is re-solved with its own duration (:meth:`_reach_lags`).
         """
         self._swing_origin = None if origin is None else (float(origin[0]), float(origin[1]))
         self._swing_now = self._swing_origin
@@ -443,6 +451,30 @@ class DCMStepPlanner:
         """
         self._swing_now = None if position is None else (float(position[0]), float(position[1]))
 
+    def _reach_lags(self, x: np.ndarray, res) -> bool:
+        """Whether the plan must be re-solved: its step is shorter than the swing reach assumed, its foothold beyond.
+
+        True when the solution's duration is shorter than the one the swing reach was built with and its first
+        foothold lies beyond the reach of that shorter duration; then ``_T_ref`` takes the solution's duration.
+        Eq 23 optimizes the duration (``eta``) together with the footholds, and the reach bound, linear in the
+        duration, is written from the previous plan's. When a plan shortens the step it can keep the foothold
+        on the longer step's reach: 32 mm beyond the 2 m/s reach (0.172 s against 0.188 s) in the recovery
+        step of ``tests/test_behaviour.py::test_first_foothold_stays_within_the_swing_foots_reach``. Re-solving
+        with the new duration, at most ``_REACH_ITERATIONS`` times, converges to a plan within its own reach.
+        """
+        o = self._o_local
+        if o is None or not res.found:
+            return False
+        T = math.log(float(x[self._i_eta])) / self.omega
+        T_used = max(self._T_ref, self._t_min)
+        reach = self.config.swing_speed * max(T, self._t_min)
+        if reach >= T_used * self.config.swing_speed - 1e-9:
+            return False
+        if abs(float(x[0]) - o[0]) <= reach + 1e-6 and abs(float(x[1]) - o[1]) <= reach + 1e-6:
+            return False
+        self._T_ref = T
+        return True
+
     def _apply_reach(self, p0x: float, p0y: float, yaw: float) -> None:
         """Write the first step's bounds (rows 0-3 of ``h``): the kinematic limits cut by the swing reach."""
         x_hi, y_hi, nx_lo, ny_lo = self._h_first
@@ -454,9 +486,11 @@ class DCMStepPlanner:
             c, s = math.cos(yaw), math.sin(yaw)
             dx, dy = origin[0] - p0x, origin[1] - p0y
             ox, oy = c * dx + s * dy, -s * dx + c * dy  # lift-off point in the stance heading frame
+        self._o_local = None
         if origin is not None and math.isfinite(reach):
             x_lo, x_hi = _cut(x_lo, x_hi, ox - reach, ox + reach)
             y_lo, y_hi = _cut(y_lo, y_hi, oy - reach, oy + reach)
+            self._o_local = (ox, oy)
         hip, r_leg = self._hip, self.config.leg_reach
         if hip is not None and math.isfinite(r_leg):  # the swing leg's kinematic reach from its hip at touchdown
             c, s = math.cos(yaw), math.sin(yaw)
@@ -506,6 +540,12 @@ class DCMStepPlanner:
         )
         res = self.qp.solve()
         x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
+        for _ in range(_REACH_ITERATIONS):
+            if not self._reach_lags(x, res):
+                break
+            self._apply_reach(p0x, p0y, yaw)
+            res = self.qp.solve()
+            x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         arr, eta, T = _kernels.plan_output(x, b0x, b0y, p0x, p0y, c, s, yaw, self._rel_yaws, self.omega)
         self._T_ref = T
         return self._step_plan(arr, eta, T, t0, res)
@@ -554,6 +594,9 @@ class DCMStepPlanner:
             res.iterations,
             self._nominal,
         )
+
+
+_REACH_ITERATIONS = 10  # re-solves of eq 23 when a plan shortens its step past its swing reach (_reach_lags)
 
 
 def _cut(lo: float, hi: float, r_lo: float, r_hi: float) -> tuple[float, float]:
