@@ -36,6 +36,9 @@ def variants(c0):
         "no angular rows, no orientation": rep(c0, w_com=np.array([*c0.w_com[:3], 0.0, 0.0, 0.0]), w_orientation=0.0),
         "w_com xy 50": rep(c0, w_com=np.array([50.0, 50.0, *c0.w_com[2:]])),
         "w_stance 1e5": rep(c0, w_stance=1e5),
+        "w_orientation 0 (angular rows kept)": rep(c0, w_orientation=0.0),
+        "w_orientation 1": rep(c0, w_orientation=1.0),
+        "no joint-limit task": rep(c0, joint_limit_margin=0.0),
     }
 
 
