@@ -384,11 +384,6 @@ def _walk_under_6N_forward_torso_push(robot, ctl):
         plant.step(tau, 2)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 12, open: with the model 0.2.0 defaults one foothold sits 32 mm beyond the swing reach, not yet "
-    "traced (a lateral step on its kinematic limit, which this check does not exempt, is the first suspect)",
-)
 def test_first_foothold_stays_within_the_swing_foots_reach():
     """6 N forward on the torso for 0.7 s while walking: the recovery asks for long steps. Every plan's first
     foothold stays within ``swing_speed * T_ref`` of the swing foot's lift-off point along each axis, ``T_ref``
@@ -396,7 +391,9 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     checked against the foot's own lift-off position, except where the reach and the kinematic step limits do
     not meet and the foothold sits on the kinematic limit (``planner.step_planner._cut``). Measured: 0.0 mm beyond
     it; 65 mm without the bound; with ``force_feedforward=True`` (off by default) one backward step after the
-    push sat on ``step_x_min`` 3.4 mm beyond the reach."""
+    push sat on ``step_x_min`` 3.4 mm beyond the reach. With the model 0.2.0 defaults one foothold sat 32 mm
+    beyond it (a strict xfail, not traced); with the CoM task's horizontal weight at 50 (docs/walking_diagnosis.md,
+    section 15) the check holds again, but the 32 mm step was not traced, so this is not known to be fixed."""
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode="proposed")
     pc = ctl.config.planner
@@ -431,13 +428,15 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     assert kinematic_wins < 100  # measured with force_feedforward=True: one backward step at step_x_min
 
 
-@pytest.mark.xfail(strict=True, reason="known regression of the model 0.2.0 defaults, issue 12")
 def test_proposed_walks_on_after_6N_forward_on_the_torso_at_2s():
     """6 N forward on the torso for 0.7 s from 2.0 s (the loop of the test above): proposed walked on at main
     before model 0.2.0 and falls with its defaults (at 3.2 s). Measured over onsets (`benchmarks/push_cells.py
     torso standard,com,proposed "" --cases torso_fwd --force 6 --onsets 2.0,2.06,2.12,2.18,3.0,3.12,3.24,3.36`):
     standard 5/8, com 6/8, proposed 2/8 (it falls at all four onsets 2.0-2.18 s, after the push's release);
-    before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4). Strict: it fails when this is fixed."""
+    before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4). It was a strict xfail; with the CoM
+    task's horizontal weight at 50 (docs/walking_diagnosis.md, section 15) the same sweep gives standard 6/8,
+    com 8/8, proposed 6/8 (proposed walks at 2.0, 2.06, 2.12, 3.0, 3.24, 3.36 s and falls after the 2.18 and
+    3.12 s onsets), so it is a plain test again."""
     robot = momentum_wbc.load_robot("bruce")
     for _ in _walk_under_6N_forward_torso_push(robot, BipedController(robot, mode="proposed")):
         pass
@@ -491,3 +490,104 @@ def test_stepping_in_place_stays_near_its_start_with_the_path_p_term():
     com = log["com"][walk, :2]
     excursion = float(np.linalg.norm(com - com[0], axis=1).max())
     assert excursion < 0.11, excursion
+
+
+def _ground_force(plant) -> tuple[np.ndarray, float]:
+    """Total ground force on the robot (world frame) and the x of its centre of pressure, from MuJoCo's contacts."""
+    import mujoco
+
+    m, d = plant.model, plant.data
+    f, mx, f6 = np.zeros(3), 0.0, np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        mujoco.mj_contactForce(m, d, i, f6)
+        fw = c.frame.reshape(3, 3).T @ f6[:3]
+        if m.geom_bodyid[c.geom2] == 0:  # the force on geom1 is the opposite of the one on geom2
+            fw = -fw
+        f += fw
+        mx += fw[2] * c.pos[0]
+    return f, mx / max(f[2], 1e-9)
+
+
+def _stepping_in_place_decomposition(mode: str, duration: float = 3.5) -> dict:
+    """Stepping in place (zero command, walk start 0.5 s), per step after 1 s: what each part of the motion does
+    to the DCM at the step's end against eq 20 about the stance anchor ``p_0``, i.e.
+    ``omega * int_0^T e^{omega (T - s)} (p_0 - q(s)) ds`` along x [m] for a point ``q``: the WBC's planned
+    ``x_c - xdd_qp / omega^2``, the executed ``x_c - xdd / omega^2`` (``xdd`` from MuJoCo's ground force) and
+    MuJoCo's centre of pressure; and the model checks: the controller's CoM against MuJoCo's, the CoM's
+    height above the stance sole against the planner's ``com_height`` (the LIPM's ``omega``)."""
+    robot = momentum_wbc.load_robot("bruce")
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    ctl = BipedController(robot, mode=mode)
+    w, dt, mass = ctl.omega, ctl.config.dt, robot.mass
+    steps, cur, com_err, heights = [], None, 0.0, []
+    for _ in range(int(duration / dt)):
+        t = plant.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        q, v = plant.state()
+        tau, _, _, info = ctl.step(t, q, v, plant.contacts(), (0.0, 0.0, 0.0))
+        com_err = max(com_err, float(np.linalg.norm(plant.data.subtree_com[1] - robot.com)))  # the same state
+        x_c = float(robot.com[0])
+        g = ctl.gait
+        p_qp = x_c - float(info["wbc"].nu_dot[0]) / w**2
+        plant.step(tau, 1)
+        f1, cop1 = _ground_force(plant)
+        plant.step(tau, 1)
+        f2, cop2 = _ground_force(plant)
+        if not g.walking or t < 1.0:
+            continue
+        if cur is None or cur[0] != g.step_start:
+            if cur is not None:
+                steps.append(cur)
+            cur = (g.step_start, [])
+        a = float(g.stance_anchor[0])
+        p_true = x_c - 0.5 * (f1[0] + f2[0]) / (mass * w**2)
+        cur[1].append((t - g.step_start, a - p_qp, a - p_true, a - 0.5 * (cop1 + cop2)))
+        heights.append(float(robot.com[2]) - float(g.stance_anchor[2]))
+    assert robot.com[2] > 0.3
+    out = []
+    for _, rows in steps[:-1]:
+        s, e_qp, e_true, e_cop = (np.array(c) for c in zip(*rows, strict=True))
+        weight = w * np.exp(w * (s[-1] + dt - s)) * dt
+        late = s >= 0.02  # after the touchdown impact
+        out.append((weight @ e_qp, weight @ e_cop, weight @ np.where(late, e_true - e_qp, 0.0),
+                    weight @ np.where(late, 0.0, e_true - e_qp)))  # fmt: skip
+    return {
+        "excess": np.array(out),
+        "com_error": com_err,
+        "height": float(np.mean(heights)),
+        "com_height": ctl.config.com_height,
+    }
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_the_planners_model_matches_the_robot_stepping_in_place(mode):
+    """Issue 12: stepping in place, the planner's footholds (eqs 20-23) walked BRUCE forward. The candidates on
+    the planner's side, measured and excluded (docs/walking_diagnosis.md, section 15), each with a check that
+    fails if it comes back:
+
+    * the CoM the planner and the WBC use is MuJoCo's (0.35 mm at most, MuJoCo's value being one physics
+      step old; bound 2 mm);
+    * the LIPM's height ``com_height`` (0.365 m) is the CoM's mean height above the stance sole (0.3654-0.3671 m:
+      ``omega`` within 0.3 %); bound 1 cm;
+    * the centre of pressure the robot walks on, against the planner's anchor (the foot's contact-point
+      centre): its effect on the DCM at the step's end is 1.2-1.7 cm per step (the CoP sits 0.4-0.9 cm behind
+      the centre on average); bound 3 cm, which an anchor put 1.5 cm ahead of the centre reaches (3.0 cm
+      measured; 1.5 cm behind gives 0);
+    * the robot does what the WBC plans, outside the touchdown impact (the first 20 ms): 0.15-0.2 cm per step
+      of DCM effect between the executed and the planned CoM acceleration; bound 0.6 cm.
+
+    What does move the DCM forward, measured here but not bounded: the WBC's own plan (1.8-2.2 cm per step
+    with the defaults, 2.3 cm with the paper's CoM-task weights: the QP pays the swing leg's angular-momentum
+    rate with the CoM's horizontal force, which the line foot's CoP cannot carry just after lift-off) and the
+    touchdown impact (1.0-1.1 cm, a forward ground impulse of about 0.12 N s)."""
+    r = _stepping_in_place_decomposition(mode)
+    excess = r["excess"]
+    assert len(excess) >= 8
+    planned, cop, execution, impact = excess.mean(axis=0)
+    assert r["com_error"] < 0.002, r["com_error"]
+    assert abs(r["height"] - r["com_height"]) < 0.01, (r["height"], r["com_height"])
+    assert abs(cop) < 0.03, (planned, cop, execution, impact)
+    assert abs(execution) < 0.006, (planned, cop, execution, impact)

@@ -213,7 +213,16 @@ class ControllerConfig:
             these it lags 1.0 cm and 1.5 cm (docs/walking_diagnosis.md). All three modes share them. And the
             joint-limit task (``joint_limit_margin = 0.15`` rad, ``w_joint_limit = 1e4``; not in the paper):
             in fast recovery steps the knee was driven through its straight stop and the leg then reached with
-            its hip yaw (docs/walking_diagnosis.md, section 13).
+            its hip yaw (docs/walking_diagnosis.md, section 13). And the CoM task's horizontal force rows,
+            ``w_com = (50, 50, 100, 5, 5, 5)`` (paper: 5 on fx, fy): the swing weight was raised tenfold over
+            the paper's and the horizontal CoM rows with it, which restores the paper's ratio of the two. The
+            planner's eqs 20-23 hold only if the WBC realises eq 25's ``rdd = omega^2 (x_c - p_0)``; a line
+            foot's CoP cannot carry the swing leg's angular-momentum rate just after lift-off, and the QP pays
+            it with the CoM's horizontal force, front-loaded in the step, which moves the DCM forward (2.3 cm
+            per step stepping in place at 5, 2.2 at 50, 1.3 at 150, 0.2 at 500). Stepping in place 20 s,
+            13.4 -> 10.5 cm (proposed); 150 costs the swing foot's tracking under the 5 N swing push
+            (1.2 -> 3.8 cm), 500 falls under the 6 N torso push at every onset (docs/walking_diagnosis.md,
+            section 15).
         planner: planner configuration. Default: the paper's (section 4.1) except what BRUCE's legs allow,
             measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18), the leg
             reach ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s. (A
@@ -305,7 +314,12 @@ class ControllerConfig:
     standing_kd: float = 50.0
     wbc: WBCConfig = field(
         default_factory=lambda: WBCConfig(
-            kp_swing=400.0, kd_swing=40.0, w_swing=100.0, joint_limit_margin=0.15, w_joint_limit=1e4
+            kp_swing=400.0,
+            kd_swing=40.0,
+            w_swing=100.0,
+            joint_limit_margin=0.15,
+            w_joint_limit=1e4,
+            w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )
     )
     planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0))
