@@ -429,16 +429,14 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     assert kinematic_wins < 100  # measured with force_feedforward=True: one backward step at step_x_min
 
 
-@pytest.mark.xfail(strict=True, reason="known regression of the model 0.2.0 defaults, issue 12")
 def test_proposed_walks_on_after_6N_forward_on_the_torso_at_any_of_four_onsets():
-    """6 N forward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s (the loop of the test above): proposed
-    walked on at 2.0 s at main before model 0.2.0 and falls with its defaults. Measured over onsets in the
-    scenario runner (`benchmarks/push_cells.py torso standard,com,proposed "" --cases torso_fwd --force 6 --onsets
-    2.0,2.06,2.12,2.18,3.0,3.12,3.24,3.36`): standard 5/8, com 6/8, proposed 2/8 (it falls at all four onsets
-    2.0-2.18 s, after the push's release); before, at the battery's onsets 3.0-3.36 s, every mode fell (0/4).
-    In this loop (walking from 0.5 s, another phase of the gait at the push than the scenario's) proposed walks
-    at 2.0, 2.06 and 2.12 s and falls at 2.18 s since the planner keeps its own swing reach (standard 3/4, com
-    4/4): one onset would pass by chance, so all four must walk. Strict: it fails when this is fixed."""
+    """6 N forward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s (the loop of the test above). With the
+    model 0.2.0 defaults proposed fell at all four onsets in the scenario runner, after the push's release
+    (`benchmarks/push_cells.py torso standard,com,proposed "" --cases torso_fwd --force 6 --onsets
+    2.0,2.06,2.12,2.18,3.0,3.12,3.24,3.36`: standard 5/8, com 6/8, proposed 2/8), and 3 of 4 in this loop (a
+    strict xfail). With the CoM task's horizontal weight at 50 (docs/walking_diagnosis.md, section 15) and the
+    drift estimate bounded to 2 cm (section 16) the same sweep gives standard 7/8, com 8/8, proposed 8/8. One
+    onset would pass by chance at the edge, so all four must walk."""
     survived = []
     for onset in (2.0, 2.06, 2.12, 2.18):
         robot = momentum_wbc.load_robot("bruce")

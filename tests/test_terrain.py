@@ -198,21 +198,56 @@ def _one_point_edge_touchdowns(log) -> int:
     return n
 
 
-@pytest.mark.parametrize("edge", [0.005, math.inf])
-def test_a_foot_on_a_board_edge_lands_on_both_points(edge):
+def test_a_foot_on_a_board_edge_lands_on_both_points():
     """2 cm boards, seed 6, proposed. With model 0.1.0's gait the left toe met a board's near edge at 0.73 T
     (1.63 s) with the heel over the floor; ending the step there (``edge_contact_height=inf``, before) left the
     heel to drop 2 cm in stance and the robot fell at 2.8 s. With model 0.2.0 and its gait (docs/walking_diagnosis.md,
-    section 13) the event is not at the same tick: measured, without the rule BRUCE falls at 2.91 s, with it it
-    walks and no raised-edge one-point contact ends a step before ``T``."""
+    section 13) the event was not at the same tick: without the rule BRUCE fell at 2.91 s, with it it walked. With
+    the CoM task's horizontal weight at 50 (section 15) it walks either way, and over seeds 1-10 (2 cm boards, 4 s)
+    no raised-edge one-point touchdown occurs with the rule or without it, so the counterfactual run of this test
+    is gone; the rule's decision itself is tested on a swinging foot by
+    ``test_the_edge_rule_holds_a_step_whose_only_touching_point_is_above_the_target``. What stays: with the rule
+    BRUCE walks here and no raised-edge one-point contact ends a step before ``T``."""
     from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
 
     cfg = scenario_defaults("terrain", controller="proposed", seed=6, duration=3.2)
     cfg.terrain = dataclasses.replace(cfg.terrain, heights=(0.02,))
-    cfg.controller_config = ControllerConfig(edge_contact_height=edge)
+    cfg.controller_config = ControllerConfig()
     res = run_scenario(cfg)
-    if math.isfinite(edge):
-        assert not res.summary["fell"]
-        assert _one_point_edge_touchdowns(res.log) == 0
-    else:
-        assert res.summary["fell"]
+    assert not res.summary["fell"]
+    assert _one_point_edge_touchdowns(res.log) == 0
+
+
+@pytest.mark.parametrize("edge", [0.005, math.inf])
+def test_the_edge_rule_holds_a_step_whose_only_touching_point_is_above_the_target(edge):
+    """``ControllerConfig.edge_contact_height`` decided on a real swing: BRUCE walks on flat ground in MuJoCo to
+    the middle of a swing (the foot a few cm up), and the controller is then told that the swing foot's first
+    point (the toe) touches while the other does not, as a toe on a board's near edge would. With the rule the
+    step goes on (the touching point is more than 5 mm above the swing target's ground); with ``inf`` it is the
+    previous rule's contact. Both points touching is a landing either way."""
+    from momentum_wbc.sim.plant import MujocoPlant
+
+    robot = momentum_wbc.load_robot("bruce")
+    ctl = BipedController(robot, mode="proposed", config=ControllerConfig(edge_contact_height=edge))
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    g = ctl.gait
+    for _ in range(2000):
+        t = plant.time
+        if t >= 0.3:
+            ctl.start_walking(t)
+        q, v = plant.state()
+        tau, *_ = ctl.step(t, q, v, plant.contacts(), (0.1, 0.0, 0.0))
+        if g.walking and g.swing_side is not None and t - g.step_start > 0.5 * g.T and t > 1.0:
+            break
+        plant.step(tau, 2)
+    assert g.swing_side is not None
+    rows = robot.foot_point_index[0 if g.swing_side == "right" else 1]
+    assert robot.point_pos[rows, 2].min() > float(g.stance_anchor[2]) + 0.01  # the foot is up
+    toe_only = np.zeros(robot.n_points, dtype=bool)
+    toe_only[rows[0]] = True
+    both = np.zeros(robot.n_points, dtype=bool)
+    both[rows] = True
+    assert ctl._on_edge_above_target(toe_only) == math.isfinite(edge)
+    assert not ctl._on_edge_above_target(both)
+    assert not ctl._on_edge_above_target(np.zeros(robot.n_points, dtype=bool))

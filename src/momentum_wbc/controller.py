@@ -233,7 +233,12 @@ class ControllerConfig:
             sees ``xi + u`` with ``u`` the per-step mean of the DCM motion eq 20 does not explain (a constant
             external force, the legs' swing moment), in every mode. Not in the paper (issue #12's lever
             ``xi_dot = omega (xi - p) + f / (m omega)``); ``DCMDriftConfig(enabled=False)`` is the paper's
-            planner.
+            planner. Default limit 0.02 m (``DCMDriftConfig``: 0.15): the estimate is for the slowly varying
+            model error (1-2 cm on BRUCE, docs/walking_diagnosis.md sections 14-15); a push's residual, learnt a
+            step late and forgotten over 2-3 steps, leaned the footholds into a force that had gone (6 N
+            backward on the torso for 0.7 s: -4.9 cm at the release, every mode fell at 4 of 4 onsets; with the
+            limit 4 of 4 walk in every mode; torso battery cells 7/6/6 -> 6/5/11 of 16 for standard/com/proposed,
+            section 16).
         observer: gains and discretization of the leg momentum observer of mode ``"proposed"``. Default:
             order 3, Butterworth, 150 rad/s, the fastest of {50, 100, 150, 250} rad/s that keeps BRUCE's flat
             walk stable with the estimate compensated; it brings a 5 N swing-foot push within 2 cm (the
@@ -326,7 +331,7 @@ class ControllerConfig:
         )
     )
     planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0))
-    drift: DCMDriftConfig = field(default_factory=DCMDriftConfig)
+    drift: DCMDriftConfig = field(default_factory=lambda: DCMDriftConfig(limit=0.02))
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
     com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))
     leg_observer: LegObserverConfig = field(default_factory=lambda: LegObserverConfig(formulation="exact"))
