@@ -363,19 +363,20 @@ def test_touchdown_impacts_do_not_reach_the_com_task():
     assert np.percentile(applied, 99) < 8.0 and max(applied) < 12.0  # ... and kept out of the CoM task
 
 
-def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0):
-    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso from ``onset`` for 0.7 s, 4 s in all.
+def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0, force=(6.0, 0.0, 0.0), duration=4.0):
+    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso (``force``) from ``onset`` for 0.7 s,
+    ``duration`` s in all.
 
     Yields ``(t, info)`` after each control step, before the plant steps (the caller may stop early).
     """
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())
-    for _ in range(int(4.0 / ctl.config.dt)):
+    for _ in range(int(duration / ctl.config.dt)):
         t = plant.time
         if t >= 0.5:
             ctl.start_walking(t)
         if onset <= t < onset + 0.7:
-            plant.set_push(plant.base_body_id, np.array([6.0, 0.0, 0.0]))
+            plant.set_push(plant.base_body_id, np.array(force, dtype=float))
         else:
             plant.clear_push()
         q, v = plant.state()
@@ -445,6 +446,25 @@ def test_proposed_walks_on_after_6N_forward_on_the_torso_at_any_of_four_onsets()
                 break
         survived.append(robot.com[2] > 0.3)
     assert all(survived), survived
+
+
+@pytest.mark.parametrize("mode", ["standard", "proposed"])
+def test_walks_on_after_6N_backward_on_the_torso_at_any_of_four_onsets(mode):
+    """6 N backward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s while walking 0.2 m/s forward (the
+    loop above), 4.5 s. The DCM-drift estimate learnt the push (-4.9 cm at the release) a step late and forgot
+    it over 2-3 steps, so after the release the planner placed the feet for a force that had gone; the DCM ran
+    ahead, the steps went to their bounds and the swing heel dragged (docs/walking_diagnosis.md, section 16).
+    With the estimate's default limit of 0.15 m, measured in this loop: standard falls at all four onsets
+    (3.36-3.95 s), proposed at 2.0 s, com walks; with the controller's 0.02 m every mode walks at all four."""
+    for onset in (2.0, 2.06, 2.12, 2.18):
+        robot = momentum_wbc.load_robot("bruce")
+        ctl = BipedController(robot, mode=mode)
+        t_end = 0.0
+        for t, _ in _walk_under_6N_forward_torso_push(robot, ctl, onset, (-6.0, 0.0, 0.0), 4.5):
+            t_end = t
+            if robot.com[2] < 0.3:
+                break
+        assert robot.com[2] > 0.3, f"fell at {t_end:.2f} s after the push at {onset} s"
 
 
 @pytest.mark.parametrize("mode", ["com", "proposed"])
