@@ -101,6 +101,7 @@ def test_bruce_keeps_the_library_defaults():
 
 
 def test_g1_config_is_scaled(g1):
+    from momentum_wbc.controller import ControllerConfig
     from momentum_wbc.tuning import SIX_DOF_SWING_ROWS, controller_config_for, robot_scale
 
     cfg, s = controller_config_for(g1), robot_scale(g1)
@@ -111,6 +112,9 @@ def test_g1_config_is_scaled(g1):
     assert cfg.wbc.swing_rows == SIX_DOF_SWING_ROWS
     assert cfg.touchdown_min_points == 3
     assert cfg.observer.bandwidth == pytest.approx(150.0 / s.tau)
+    base = ControllerConfig()
+    assert cfg.drift.limit == pytest.approx(base.drift.limit * s.lam)  # a length: the DCM shift's bound
+    assert cfg.drift.min_step_time == pytest.approx(base.drift.min_step_time * s.tau)
 
 
 def momentum_wbc_load(name):

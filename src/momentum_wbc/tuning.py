@@ -196,6 +196,9 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         standing_kd=base.standing_kd * mu / tau,
         wbc=wbc,
         planner=planner,
+        drift=dataclasses.replace(
+            base.drift, limit=base.drift.limit * lam, min_step_time=base.drift.min_step_time * tau
+        ),
         observer=dataclasses.replace(base.observer, bandwidth=base.observer.bandwidth / tau),
         com_observer=dataclasses.replace(base.com_observer, bandwidth=base.com_observer.bandwidth / tau),
     )
