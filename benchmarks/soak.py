@@ -1,0 +1,123 @@
+"""Issue #12's soak: a long walk under a seeded random sequence of joystick commands and pushes.
+
+A user's loop (``MujocoPlant`` and ``BipedController`` only, as the behaviour tests write it): walking starts at
+0.5 s; every 4-8 s a new command is drawn inside ``|vx| <= 0.3 m/s``, ``|vy| <= 0.15 m/s``, ``|yaw rate| <= 0.5
+rad/s`` (one in four is zero: stepping in place) and applied as a step (the controller's gait shapes it); every
+5-10 s a push is drawn: on the torso, forward or backward for 0.7 s or sideways for 0.5 s, or on the swing foot
+in a random horizontal direction for 0.2 s from the next lift-off, released at its touchdown. The push magnitude is
+drawn uniformly up to ``--scale`` times the issue's (torso 10 N sagittal / 8 N sideways, swing foot 10 N).
+Reported per seed: the fall time (CoM less than 0.22 m above the lowest contact point, as the scenarios), the QP
+failures, the largest ``|tau| / tau_max`` and whether every torque was finite, and the events up to the fall.
+
+Usage: ``PYTHONPATH=src python benchmarks/soak.py [--duration 120] [--seeds 0,1,2] [--mode proposed]
+[--scale 1.0]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+
+import numpy as np
+
+import momentum_wbc
+from momentum_wbc import BipedController
+from momentum_wbc.sim.plant import MujocoPlant
+
+LOGGER = logging.getLogger("soak")
+COMMAND_RANGE = (0.3, 0.15, 0.5)
+TORSO_SAGITTAL_N, TORSO_LATERAL_N, SWING_N = 10.0, 8.0, 10.0
+
+
+def soak(seed: int, duration: float, mode: str, scale: float) -> dict:
+    """One soak run; returns its summary (``fell``, ``fall_time_s``, ``qp_failures``, ``tau_ratio``, ``events``)."""
+    rng = np.random.default_rng(seed)
+    robot = momentum_wbc.load_robot("bruce")
+    ctl = BipedController(robot, mode=mode)
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    dt = ctl.config.dt
+    cmd = (0.0, 0.0, 0.0)
+    t_cmd = 0.5
+    t_push = 0.5 + rng.uniform(5.0, 10.0)
+    push = None  # (body kind, force, start, end) of the push in progress
+    events, tau_ratio, finite, fall = [], 0.0, True, None
+    lim = ctl.limiter.tau_max
+    for _ in range(int(duration / dt)):
+        t = plant.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        if t >= t_cmd:
+            if rng.uniform() < 0.25:
+                cmd = (0.0, 0.0, 0.0)
+            else:
+                cmd = tuple(float(rng.uniform(-r, r)) for r in COMMAND_RANGE)
+            events.append(f"{t:6.2f} s command ({cmd[0]:+.2f}, {cmd[1]:+.2f}, {cmd[2]:+.2f})")
+            t_cmd = t + rng.uniform(4.0, 8.0)
+        if push is None and t >= t_push:
+            kind = rng.choice(["torso_sagittal", "torso_lateral", "swing"])
+            sign = rng.choice([-1.0, 1.0])
+            if kind == "torso_sagittal":
+                f = sign * rng.uniform(0.0, scale * TORSO_SAGITTAL_N)
+                push = ("torso", np.array([f, 0.0, 0.0]), t, t + 0.7, None)
+            elif kind == "torso_lateral":
+                f = sign * rng.uniform(0.0, scale * TORSO_LATERAL_N)
+                push = ("torso", np.array([0.0, f, 0.0]), t, t + 0.5, None)
+            else:
+                th = rng.uniform(0.0, 2.0 * math.pi)
+                f = rng.uniform(0.0, scale * SWING_N)
+                push = ("swing", np.array([f * math.cos(th), f * math.sin(th), 0.0]), None, None, None)
+            events.append(f"{t:6.2f} s push {push[0]} {np.round(push[1], 1).tolist()} N")
+            t_push = t + rng.uniform(5.0, 10.0)
+        if push is not None:
+            body, force, start, end, foot = push
+            g = ctl.gait
+            if body == "swing" and start is None and g.walking and g.swing_side is not None:
+                # from this lift-off for 0.2 s, released at the touchdown if that comes first
+                start, end, foot = t, t + 0.2, (0 if g.swing_side == "right" else 1)
+                push = (body, force, start, end, foot)
+            released = body == "swing" and start is not None and g.swing_side is None
+            if start is not None and start <= t < end and not released:
+                plant.set_push(plant.base_body_id if body == "torso" else plant.foot_body_ids[foot], force)
+            elif start is not None:
+                push = None
+                plant.clear_push()
+        q, v = plant.state()
+        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
+        finite = finite and bool(np.all(np.isfinite(tau)))
+        tau_ratio = max(tau_ratio, float(np.max(np.abs(tau) / lim)))
+        if robot.com[2] - float(robot.point_pos[:, 2].min()) < 0.22:
+            fall = t
+            break
+        plant.step(tau, int(round(dt / plant.model.opt.timestep)))
+    return {
+        "seed": seed,
+        "fell": fall is not None,
+        "fall_time_s": fall,
+        "qp_failures": ctl.qp_failures,
+        "tau_ratio": tau_ratio,
+        "finite": finite,
+        "events": events,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=120.0)
+    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--mode", default="proposed")
+    ap.add_argument("--scale", type=float, default=1.0)
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    for seed in (int(s) for s in args.seeds.split(",")):
+        r = soak(seed, args.duration, args.mode, args.scale)
+        LOGGER.info("seed %d %s: %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
+                    f"fell at {r['fall_time_s']:.2f} s" if r["fell"] else f"walked {args.duration:g} s",
+                    r["qp_failures"], r["tau_ratio"], r["finite"])  # fmt: skip
+        for e in r["events"]:
+            LOGGER.info("    %s", e)
+
+
+if __name__ == "__main__":
+    main()
