@@ -52,9 +52,8 @@ def _ground(plant, floor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             continue
         mujoco.mj_contactForce(m, d, i, f6)
         fw = c.frame.reshape(3, 3).T @ f6[:3]
-        other = c.geom1
         if c.geom2 in floor:  # the force on geom1 is the opposite of the one on geom2
-            fw, other = -fw, c.geom2 if c.geom1 in floor else c.geom1
+            fw, other = -fw, c.geom1
         else:
             other = c.geom2
         f += fw

@@ -41,7 +41,7 @@ def soak(seed: int, duration: float, mode: str, scale: float) -> dict:
     cmd = (0.0, 0.0, 0.0)
     t_cmd = 0.5
     t_push = 0.5 + rng.uniform(5.0, 10.0)
-    push = None  # (body kind, force, start, end) of the push in progress
+    push = None  # (body kind, force, start, end, swing foot index) of the push in progress
     events, tau_ratio, finite, fall = [], 0.0, True, None
     lim = ctl.limiter.tau_max
     for _ in range(int(duration / dt)):

@@ -398,7 +398,6 @@ class DCMStepPlanner:
         decay = math.exp(-omega * t0)
         b0x = (c * dx + s * dy) * decay
         b0y = (-s * dx + c * dy) * decay
-        qp = self.qp
         a_eta = self._a_eta  # views of qp.A[:2, i_eta] and qp.h[-2:], set once
         a_eta[0] = -b0x
         a_eta[1] = -b0y
@@ -408,14 +407,7 @@ class DCMStepPlanner:
         h_eta = self._h_eta
         h_eta[0] = eta_hi
         h_eta[1] = -eta_lo
-        res = qp.solve()
-        x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
-        for _ in range(_REACH_ITERATIONS):
-            if not self._reach_lags(x, res):
-                break
-            self._apply_reach(p0x, p0y, yaw)
-            res = qp.solve()
-            x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
+        res, x = self._solve_within_reach((p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         plan = self._output(x, b0x, b0y, p0x, p0y, c, s, yaw, t0, res)
         self._T_ref = plan.T
         return plan
@@ -451,6 +443,21 @@ class DCMStepPlanner:
         """
         self._swing_now = None if position is None else (float(position[0]), float(position[1]))
 
+    def _solve_within_reach(self, frame: tuple, eta_lo: float, eta_hi: float):
+        """Solve eq 23 (both paths), re-solving while the plan lags its own swing reach (:meth:`_reach_lags`).
+
+        ``frame`` is ``(p0x, p0y, yaw, stance_side, cmd)``; returns ``(res, x)``, ``x`` the solution or fallback.
+        """
+        res = self.qp.solve()
+        x = self._solution_or_fallback(res, frame, eta_lo, eta_hi)
+        for _ in range(_REACH_ITERATIONS):
+            if not self._reach_lags(x, res):
+                break
+            self._apply_reach(frame[0], frame[1], frame[2])
+            res = self.qp.solve()
+            x = self._solution_or_fallback(res, frame, eta_lo, eta_hi)
+        return res, x
+
     def _reach_lags(self, x: np.ndarray, res) -> bool:
         """Whether the plan must be re-solved: its step is shorter than the swing reach assumed, its foothold beyond.
 
@@ -458,7 +465,7 @@ class DCMStepPlanner:
         foothold lies beyond the reach of that shorter duration; then ``_T_ref`` takes the solution's duration.
         Eq 23 optimizes the duration (``eta``) together with the footholds, and the reach bound, linear in the
         duration, is written from the previous plan's. When a plan shortens the step it can keep the foothold
-        on the longer step's reach: 32 mm beyond the 2 m/s reach (0.172 s against 0.188 s) in the recovery
+        on the longer step's reach: 32 mm beyond the 2 m/s reach (T cut 0.196 -> 0.168 s) in the recovery
         step of ``tests/test_behaviour.py::test_first_foothold_stays_within_the_swing_foots_reach``. Re-solving
         with the new duration, at most ``_REACH_ITERATIONS`` times, converges to a plan within its own reach.
         """
@@ -466,10 +473,9 @@ class DCMStepPlanner:
         if o is None or not res.found:
             return False
         T = math.log(float(x[self._i_eta])) / self.omega
-        T_used = max(self._T_ref, self._t_min)
-        reach = self.config.swing_speed * max(T, self._t_min)
-        if reach >= T_used * self.config.swing_speed - 1e-9:
+        if max(T, self._t_min) >= max(self._T_ref, self._t_min) - 1e-9:  # not shorter than the reach assumed
             return False
+        reach = self.config.swing_speed * max(T, self._t_min)
         if abs(float(x[0]) - o[0]) <= reach + 1e-6 and abs(float(x[1]) - o[1]) <= reach + 1e-6:
             return False
         self._T_ref = T
@@ -538,14 +544,7 @@ class DCMStepPlanner:
         c, s, b0x, b0y, eta_lo, eta_hi = _kernels.plan_inputs(
             self._A, self._h, self._i_eta, xi_x, xi_y, p0x, p0y, yaw, t0, self._consts
         )
-        res = self.qp.solve()
-        x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
-        for _ in range(_REACH_ITERATIONS):
-            if not self._reach_lags(x, res):
-                break
-            self._apply_reach(p0x, p0y, yaw)
-            res = self.qp.solve()
-            x = self._solution_or_fallback(res, (p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
+        res, x = self._solve_within_reach((p0x, p0y, yaw, stance_side, cmd), eta_lo, eta_hi)
         arr, eta, T = _kernels.plan_output(x, b0x, b0y, p0x, p0y, c, s, yaw, self._rel_yaws, self.omega)
         self._T_ref = T
         return self._step_plan(arr, eta, T, t0, res)
