@@ -45,6 +45,9 @@ def _max_rel_diff(fast, ref, attrs=ATTRS):
 
 
 def _random_state(robot, rng, scale=1.0):
+    # Pinocchio draws from its own global generator, which every earlier test moves: seed it from ``rng`` so that
+    # a test sees the same state whatever ran before it in the process
+    pin.seed(int(rng.integers(2**31 - 1)))
     q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
     q[3:7] *= 1.0 + 1e-4 * rng.uniform(-1, 1)  # near-unit quaternion: normalized by both paths
     return q, rng.normal(0.0, scale, robot.nv)
