@@ -22,6 +22,7 @@ import numpy as np
 
 from momentum_wbc.planner import DCMStepPlanner, PlannerConfig
 from momentum_wbc.planner.drift import DCMDriftConfig, DCMDriftEstimator
+from momentum_wbc.planner.swing import SwingTrajectory
 
 LOGGER = logging.getLogger("lipm_push_edge")
 DT = 0.002
@@ -29,12 +30,16 @@ MASS = 4.45
 
 
 def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), swing_reach=True,
-             ff_bw: float | None = None, ankle: float = 0.0, hip_reach: bool = False) -> bool:  # fmt: skip
+             ff_bw: float | None = None, ankle: float = 0.0, hip_reach: bool = False,
+             swing_state: bool = False) -> bool:  # fmt: skip
     """One push on the LIPM walker; True if the DCM stays within 0.4 m of the stance foot.
 
     ``ff_bw``: the planner knows the force through a first-order lag of this bandwidth [rad/s] (``inf``: at
     once; None: not at all); ``ankle``: the CoP moves up to this far inside the foot against the sagittal part of
-    the force [m] (a line foot: no lateral range), as the compensated CoM task does.
+    the force [m] (a line foot: no lateral range), as the compensated CoM task does; ``swing_state``: the
+    swing foot follows the quintic of eq 24 (:class:`~momentum_wbc.planner.swing.SwingTrajectory`, re-planned
+    every tick to the plan) and the planner gets its state for ``cfg.swing_acceleration``, as the controller
+    gives it.
     """
     planner = DCMStepPlanner(cfg, jit=False)
     omega = cfg.omega
@@ -49,6 +54,9 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
     planner_T = cfg.step_duration
     if swing_reach:
         planner.set_swing_origin(swing_from)
+    swing = SwingTrajectory(jit=False) if swing_state else None
+    if swing is not None:
+        swing.start(0.0, (*swing_from, 0.0), (*swing_from, 0.0), cfg.step_duration)
     t_end = onset + duration + 3.0
     while t < t_end:
         d = d_push if onset <= t < onset + duration else np.zeros(2)
@@ -68,8 +76,13 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
             c_td = p + (com - p) * math.cosh(omega * tau) + vcom / omega * math.sinh(omega * tau)
             half = 0.5 * cfg.stance_width * (1.0 if stance == "right" else -1.0)  # the swing side's hip
             planner.set_hip_reach((c_td[0], c_td[1] + half))
+        if swing is not None:
+            sp, sv, sa = swing.evaluate(t)
+            planner.set_swing_state(sp[:2], sv[:2], sa[:2])
         plan = planner.plan(xi + np.array(u) + u_ff, p, 0.0, stance, t_step, command)
         planner_T = plan.T
+        if swing is not None:
+            swing.replan(t, (*plan.footholds[0], 0.0), t - t_step + plan.T)
         pe = p - d_eff  # the effective CoP: xi_dot = omega (xi - pe)
         xi_new = pe + (xi - pe) * math.exp(omega * DT)
         com = com + omega * DT * (0.5 * (xi + xi_new) - com)
@@ -85,6 +98,8 @@ def survives(cfg, drift: bool, force, duration, onset, command=(0.2, 0.0, 0.0), 
             est.touchdown()
             if swing_reach:
                 planner.set_swing_origin(swing_from)
+            if swing is not None:
+                swing.start(t, (*swing_from, 0.0), (*plan.footholds[0], 0.0), t + planner_T)
     return True
 
 
@@ -95,6 +110,9 @@ def main() -> None:
     ap.add_argument("--controller-bounds", action="store_true",
                     help="only the controller's default planner bounds (ControllerConfig().planner), "
                     "with and without the hip's leg reach")  # fmt: skip
+    ap.add_argument("--swing-accelerations", type=lambda a: [float(v) for v in a.split(",")], default=[],
+                    help="with --controller-bounds: also the planner's swing_acceleration bound at these values "
+                    "[m/s^2], the swing reference simulated")  # fmt: skip
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     forces = [float(f) for f in args.forces.split(",")]
@@ -122,14 +140,26 @@ def main() -> None:
             "controller + ff inf + 3 cm CoP": (ctl, True, True, math.inf, 0.03, True),
             "controller, reach 0.17": (dataclasses.replace(ctl, leg_reach=0.17), True, True, None, 0.0, True),
         }  # fmt: skip
+        for a_max in args.swing_accelerations:
+            variants[f"controller, swing acc {a_max:g}"] = (
+                dataclasses.replace(ctl, swing_acceleration=a_max),
+                True,
+                True,
+                None,
+                0.0,
+                True,
+                True,
+            )
     for name, (cfg, drift, reach, *ff) in variants.items():
         ff_bw, ankle = (ff[0], ff[1]) if ff else (None, 0.0)
         hip = bool(ff[2]) if len(ff) > 2 else False
+        sw_state = bool(ff[3]) if len(ff) > 3 else False
         for pname, (direction, dur) in pushes.items():
             row = []
             for f in forces:
                 ok = sum(survives(cfg, drift, (f * direction[0], f * direction[1]), dur, o, swing_reach=reach,
-                                  ff_bw=ff_bw, ankle=ankle, hip_reach=hip) for o in onsets)  # fmt: skip
+                                  ff_bw=ff_bw, ankle=ankle, hip_reach=hip, swing_state=sw_state)
+                         for o in onsets)  # fmt: skip
                 row.append(f"{f:g} N: {ok}/{len(onsets)}")
             LOGGER.info("%-22s %-12s %s", name, pname, "  ".join(row))
 

@@ -489,3 +489,64 @@ def test_leg_reach_bounds_the_first_foothold_around_the_hip(jit):
 def test_leg_reach_must_be_positive():
     with pytest.raises(InputError, match="leg_reach"):
         PlannerConfig(leg_reach=0.0)
+
+
+def test_quintic_reach_is_the_set_of_end_points_the_swing_quintic_reaches_within_its_acceleration():
+    """``quintic_reach`` against the polynomial itself (``planner.swing.Quintic``, sampled densely): from random
+    states, an end point on either bound of the interval keeps the quintic's peak acceleration within 0.3 % of
+    ``a_max`` (36 samples of the shape functions), and one 2 % of the interval's width beyond it exceeds ``a_max``;
+    from rest the interval is ``+- a_max tau^2 / 5.77`` (eq 24's rest-to-rest peak, ``10 sqrt(3) / 3``)."""
+    from momentum_wbc.planner.step_planner import quintic_reach
+    from momentum_wbc.planner.swing import Quintic
+
+    def peak(p0, v0, a0, p1, tau):
+        start = (np.array([p0]), np.array([v0]), np.array([a0]))
+        q = Quintic(0.0, tau, start, (np.array([p1]), np.zeros(1), np.zeros(1)))
+        return max(abs(float(q.evaluate(t)[2][0])) for t in np.linspace(0.0, tau, 801))
+
+    lo, hi = quintic_reach(0.1, 0.0, 0.0, 0.15, 40.0)
+    assert hi - 0.1 == pytest.approx(40.0 * 0.15**2 / (10.0 * np.sqrt(3.0) / 3.0), rel=3e-3)
+    assert 0.1 - lo == pytest.approx(hi - 0.1, rel=1e-9)
+    rng = np.random.default_rng(3)
+    checked = 0
+    while checked < 40:
+        p0, v0, a0 = rng.normal(0.0, 0.1), rng.normal(0.0, 1.0), rng.normal(0.0, 15.0)
+        tau, a_max = rng.uniform(0.04, 0.25), rng.uniform(30.0, 100.0)
+        if abs(a0) > 0.9 * a_max:  # the start already beyond the bound: no end point meets it
+            continue
+        lo, hi = quintic_reach(p0, v0, a0, tau, a_max)
+        assert lo < hi
+        w = hi - lo
+        assert peak(p0, v0, a0, lo, tau) <= 1.003 * a_max and peak(p0, v0, a0, hi, tau) <= 1.003 * a_max
+        assert peak(p0, v0, a0, hi + 0.02 * w, tau) > a_max and peak(p0, v0, a0, lo - 0.02 * w, tau) > a_max
+        checked += 1
+    assert quintic_reach(0.0, 1.0, 0.0, 0.1, float("inf")) == (-float("inf"), float("inf"))
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_swing_acceleration_keeps_the_first_foothold_where_the_swing_can_still_go(jit):
+    """``PlannerConfig.swing_acceleration`` with :meth:`DCMStepPlanner.set_swing_state`: late in a swing moving
+    forward, a DCM far ahead asks for a foothold the rest of the swing cannot reach within the bound; the plan's
+    foothold then lies within ``quintic_reach`` of the swing state for its own remaining time (both code paths,
+    after the re-solves of a shortened step), while without the state (or with an infinite bound) it goes to the
+    kinematic limit."""
+    from momentum_wbc.planner.step_planner import quintic_reach
+
+    a_max = 40.0
+    p0, xi, t0 = np.array([0.0, -0.07]), np.array([0.2, -0.05]), 0.12
+    state = ((0.02, 0.07), (0.6, 0.0), (0.0, 0.0))  # the swing foot mid-way, moving forward at 0.6 m/s
+    free = DCMStepPlanner(PlannerConfig(swing_acceleration=a_max), jit=jit)
+    plan_free = free.plan(xi, p0, 0.0, "right", t0, (0.2, 0.0, 0.0))
+    assert plan_free.footholds[0, 0] == pytest.approx(0.2, abs=1e-6)  # l_max,x
+    bound = DCMStepPlanner(PlannerConfig(swing_acceleration=a_max), jit=jit)
+    bound.set_swing_state(*state)
+    plan = bound.plan(xi, p0, 0.0, "right", t0, (0.2, 0.0, 0.0))
+    tau = max(plan.T, bound.config.t_min) - t0
+    lo, hi = quintic_reach(state[0][0], state[1][0], state[2][0], tau, a_max)
+    assert lo - 1e-6 <= plan.footholds[0, 0] <= hi + 1e-6
+    assert plan.footholds[0, 0] < plan_free.footholds[0, 0] - 0.02  # the bound acts
+    unbounded = DCMStepPlanner(PlannerConfig(), jit=jit)
+    unbounded.set_swing_state(*state)
+    assert unbounded.plan(xi, p0, 0.0, "right", t0, (0.2, 0.0, 0.0)).footholds[0, 0] == pytest.approx(0.2, abs=1e-6)
+    with pytest.raises(InputError, match="swing_acceleration"):
+        PlannerConfig(swing_acceleration=float("nan"))

@@ -733,6 +733,11 @@ class BipedController:
         if g.T - t_in > cfg.replan_stop or t_in < 1e-9:
             if math.isfinite(cfg.planner.leg_reach):  # only when the planner plans
                 self.planner.set_hip_reach(self._hip_at_touchdown(t_in, fx, fy))
+            if math.isfinite(cfg.planner.swing_acceleration) and self.swing.started:  # what is left of the swing
+                (px, py, _), (vx, vy, _), (ax, ay, _) = self.swing._eval(t)
+                ft = self._foot_target()  # the foot frame's target: the foothold plus the contact centre's offset
+                ox, oy = ft[0] - float(g.target[0]), ft[1] - float(g.target[1])
+                self.planner.set_swing_state((px - ox, py - oy), (vx, vy), (ax, ay))
             # The gait heading (integrated yaw-rate command), not the measured stance-foot yaw: a foot that
             # lands slightly yawed would otherwise set the next target's yaw and the error accumulates.
             vc0, vc1 = float(self.velocity_correction[0]), float(self.velocity_correction[1])

@@ -64,6 +64,14 @@ class PlannerConfig:
             0.6-0.9 m/s), a foothold 0.2 m ahead of the stance foot is then out of the swing leg's reach, the knee
             is driven through its stop and the 5-DoF leg reaches with its hip yaw instead (to 1.0-1.7 rad;
             docs/walking_diagnosis.md, section 13). ``inf`` disables it.
+        swing_acceleration: the swing foot's largest horizontal acceleration [m/s^2]: when the controller gives
+            the planner the swing reference's present state (:meth:`DCMStepPlanner.set_swing_state`), the first
+            foothold is kept where the quintic of eq 24 from that state (position, velocity, acceleration) to
+            the foothold at rest, over the step's remaining time ``T_ref - t_0``, stays within this acceleration
+            along each heading-frame axis. Not in the paper, whose LIPM has massless legs. The swing-speed
+            reach above bounds the mean speed from lift-off, not what is left of the swing: a plan that moves
+            the foothold or cuts the step late in the swing compresses the rest of it (BRUCE under 10 N forward
+            on the torso: 222 m/s^2, docs/walking_diagnosis.md, section 17). ``inf`` (default) disables it.
         swing_dcm_gain: the swing leg's push on the DCM, ``kappa`` [-]: the planner's first-step constraint
             becomes ``xi_T = p_0 + (xi - p_0) e^{omega (T - t_0)} + kappa (p_1 - o)`` with ``o`` the swing foot's
             present position (:meth:`DCMStepPlanner.set_swing_position`, else the lift-off point of
@@ -95,6 +103,7 @@ class PlannerConfig:
     max_yaw_step: float = 0.25
     swing_speed: float = 1.2
     leg_reach: float = math.inf
+    swing_acceleration: float = math.inf
     swing_dcm_gain: float = 0.0
     weight_offset: tuple[float, float] = (100.0, 100.0)
     weight_step: tuple[float, float] = (1.0, 1.0)
@@ -123,6 +132,8 @@ class PlannerConfig:
         _positive("max_yaw_step", self.max_yaw_step)
         if not (float(self.leg_reach) > 0.0):
             raise InputError(f"leg_reach={self.leg_reach} but must be > 0 (inf: no hip reach bound)")
+        if not (float(self.swing_acceleration) > 0.0):
+            raise InputError(f"swing_acceleration={self.swing_acceleration} but must be > 0 (inf: no bound)")
         if not (float(self.swing_speed) > 0.0):
             raise InputError(f"swing_speed={self.swing_speed} but must be > 0 (inf: no reach bound)")
         for name in ("weight_offset", "weight_step"):

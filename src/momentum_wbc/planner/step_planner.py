@@ -54,7 +54,7 @@ from . import _kernels
 from .config import PlannerConfig
 from .lipm import NominalStep, nominal_step, other_side
 
-__all__ = ["DCMStepPlanner", "StepPlan"]
+__all__ = ["DCMStepPlanner", "StepPlan", "quintic_reach"]
 
 
 @dataclass(slots=True)
@@ -174,6 +174,9 @@ class DCMStepPlanner:
         self._swing_origin: tuple[float, float] | None = None
         self._hip: tuple[float, float] | None = None  # the swing hip at touchdown (set_hip_reach)
         self._swing_now: tuple[float, float] | None = None
+        self._swing_state: tuple[float, ...] | None = None  # world (x, y, vx, vy, ax, ay), set_swing_state
+        self._sw_local: tuple[float, ...] | None = None  # the same in the stance heading frame, see _apply_reach
+        self._t0 = 0.0  # the time in the step of the plan being solved
         self._T_ref = float(cfg.step_duration)
         self._o_local: tuple[float, float] | None = None  # the lift-off point in the stance frame, see _reach_lags
         self._jit = use_jit(jit)
@@ -390,6 +393,7 @@ class DCMStepPlanner:
         key = self._key
         if key is None or key[0] != stance_side or key[1] != cmd:
             self._load(stance_side, cmd)
+        self._t0 = t0
         self._apply_reach(p0x, p0y, yaw)
         omega = self.omega
         # Current DCM offset in the stance heading frame, brought back to the start of the step (eq 21).
@@ -434,6 +438,23 @@ class DCMStepPlanner:
         """
         self._hip = None if hip is None else (float(hip[0]), float(hip[1]))
 
+    def set_swing_state(self, position, velocity, acceleration) -> None:
+        """The swing reference's present horizontal state, for ``config.swing_acceleration`` (None: no bound).
+
+        Each argument is a world ``(x, y)``: the position of the foot's contact-point centre (the point the
+        footholds are for) [m], its velocity [m/s] and acceleration [m/s^2]. Until the next call, the first
+        foothold of every plan stays where the quintic of eq 24 from this state to the foothold at rest, over
+        ``T_ref - t_0`` (:meth:`set_swing_origin`), keeps ``|acceleration| <= config.swing_acceleration`` along
+        each axis of the stance heading frame (:func:`quintic_reach`). The controller gives it every tick.
+        """
+        if position is None:
+            self._swing_state = None
+            return
+        self._swing_state = (
+            float(position[0]), float(position[1]), float(velocity[0]), float(velocity[1]),
+            float(acceleration[0]), float(acceleration[1]),
+        )  # fmt: skip
+
     def set_swing_position(self, position) -> None:
         """The swing foot's present horizontal position (world ``(x, y)`` [m]) for ``config.swing_dcm_gain``.
 
@@ -469,17 +490,36 @@ class DCMStepPlanner:
         step of ``tests/test_behaviour.py::test_first_foothold_stays_within_the_swing_foots_reach``. Re-solving
         with the new duration, at most ``_REACH_ITERATIONS`` times, converges to a plan within its own reach.
         """
-        o = self._o_local
-        if o is None or not res.found:
+        if not res.found or (self._o_local is None and self._sw_local is None):
             return False
         T = math.log(float(x[self._i_eta])) / self.omega
         if max(T, self._t_min) >= max(self._T_ref, self._t_min) - 1e-9:  # not shorter than the reach assumed
             return False
-        reach = self.config.swing_speed * max(T, self._t_min)
-        if abs(float(x[0]) - o[0]) <= reach + 1e-6 and abs(float(x[1]) - o[1]) <= reach + 1e-6:
+        px, py = float(x[0]), float(x[1])
+        o = self._o_local
+        if o is not None:
+            reach = self.config.swing_speed * max(T, self._t_min)
+            inside = abs(px - o[0]) <= reach + 1e-6 and abs(py - o[1]) <= reach + 1e-6
+        else:
+            inside = True
+        box = self._acceleration_box(T)
+        if box is not None:
+            inside = inside and box[0] - 1e-6 <= px <= box[1] + 1e-6 and box[2] - 1e-6 <= py <= box[3] + 1e-6
+        if inside:
             return False
         self._T_ref = T
         return True
+
+    def _acceleration_box(self, T: float) -> tuple[float, float, float, float] | None:
+        """The heading-frame ``(x_lo, x_hi, y_lo, y_hi)`` of ``config.swing_acceleration`` for a step of ``T``."""
+        st = self._sw_local
+        if st is None:
+            return None
+        a_max = self.config.swing_acceleration
+        tau = max(T, self._t_min) - self._t0
+        x_lo, x_hi = quintic_reach(st[0], st[2], st[4], tau, a_max)
+        y_lo, y_hi = quintic_reach(st[1], st[3], st[5], tau, a_max)
+        return x_lo, x_hi, y_lo, y_hi
 
     def _apply_reach(self, p0x: float, p0y: float, yaw: float) -> None:
         """Write the first step's bounds (rows 0-3 of ``h``): the kinematic limits cut by the swing reach."""
@@ -497,6 +537,18 @@ class DCMStepPlanner:
             x_lo, x_hi = _cut(x_lo, x_hi, ox - reach, ox + reach)
             y_lo, y_hi = _cut(y_lo, y_hi, oy - reach, oy + reach)
             self._o_local = (ox, oy)
+        self._sw_local = None
+        st = self._swing_state
+        if st is not None and math.isfinite(self.config.swing_acceleration):  # what is left of the swing
+            c, s = math.cos(yaw), math.sin(yaw)
+            dx, dy = st[0] - p0x, st[1] - p0y
+            self._sw_local = (
+                c * dx + s * dy, -s * dx + c * dy, c * st[2] + s * st[3], -s * st[2] + c * st[3],
+                c * st[4] + s * st[5], -s * st[4] + c * st[5],
+            )  # fmt: skip
+            bx_lo, bx_hi, by_lo, by_hi = self._acceleration_box(self._T_ref)
+            x_lo, x_hi = _cut(x_lo, x_hi, bx_lo, bx_hi)
+            y_lo, y_hi = _cut(y_lo, y_hi, by_lo, by_hi)
         hip, r_leg = self._hip, self.config.leg_reach
         if hip is not None and math.isfinite(r_leg):  # the swing leg's kinematic reach from its hip at touchdown
             c, s = math.cos(yaw), math.sin(yaw)
@@ -540,6 +592,7 @@ class DCMStepPlanner:
         key = self._key
         if key is None or key[0] != stance_side or key[1] != cmd:
             self._load_compiled(stance_side, cmd)
+        self._t0 = t0
         self._apply_reach(p0x, p0y, yaw)
         c, s, b0x, b0y, eta_lo, eta_hi = _kernels.plan_inputs(
             self._A, self._h, self._i_eta, xi_x, xi_y, p0x, p0y, yaw, t0, self._consts
@@ -593,6 +646,45 @@ class DCMStepPlanner:
             res.iterations,
             self._nominal,
         )
+
+
+# The quintic's acceleration on [0, tau] is a0 + (dp G(s) + dv tau H(s) + da tau^2 K(s)) / tau^2 at t = s tau
+# (from quintic_coefficients); sampled where G, the shape of a rest-to-rest move, is not near zero.
+_S = np.linspace(0.0, 1.0, 41)
+_S = _S[np.abs(60.0 * _S * (1.0 - _S) * (1.0 - 2.0 * _S)) > 0.5]
+_G = 60.0 * _S - 180.0 * _S**2 + 120.0 * _S**3
+_H = -24.0 * _S + 84.0 * _S**2 - 60.0 * _S**3
+_K = 3.0 * _S - 12.0 * _S**2 + 10.0 * _S**3
+
+
+def quintic_reach(p0: float, v0: float, a0: float, tau: float, a_max: float) -> tuple[float, float]:
+    """The interval of end positions a quintic (eq 24) from ``(p0, v0, a0)`` reaches at rest within ``a_max``.
+
+    For the quintic of :func:`~momentum_wbc.planner.swing.quintic_coefficients` from ``(p0, v0, a0)`` to
+    ``(p1, 0, 0)`` in ``tau`` seconds, the acceleration at ``t = s tau`` is
+    ``a0 + (dp G(s) - (v0 + a0 tau) tau H(s) - a0 tau^2 K(s)) / tau^2`` with
+    ``dp = p1 - p0 - v0 tau - a0 tau^2 / 2``, ``G = 60 s - 180 s^2 + 120 s^3``, ``H = -24 s + 84 s^2 - 60 s^3``,
+    ``K = 3 s - 12 s^2 + 10 s^3``: linear in ``p1`` at each ``s``. The interval is the intersection over 38
+    samples of ``s`` of ``|acceleration| <= a_max`` (from rest: ``|p1 - p0| <= a_max tau^2 / 5.77``). Where
+    no end position meets it (the reference already accelerates harder), the one midway between the bounds.
+
+    Returns:
+        ``(lo, hi)`` [m]; ``(-inf, inf)`` for ``a_max = inf``.
+    """
+    if not math.isfinite(a_max):
+        return -math.inf, math.inf
+    tau = max(float(tau), 1e-3)
+    t2 = tau * tau
+    r = a0 * t2 - (v0 + a0 * tau) * tau * _H - a0 * t2 * _K  # everything but dp, times tau^2
+    lim = a_max * t2
+    pos = _G > 0.0
+    lo_s = np.where(pos, (-lim - r) / _G, (lim - r) / _G)
+    hi_s = np.where(pos, (lim - r) / _G, (-lim - r) / _G)
+    lo, hi = float(lo_s.max()), float(hi_s.min())
+    if lo > hi:
+        lo = hi = 0.5 * (lo + hi)
+    base = p0 + v0 * tau + 0.5 * a0 * t2
+    return base + lo, base + hi
 
 
 _REACH_ITERATIONS = 10  # re-solves of eq 23 when a plan shortens its step past its swing reach (_reach_lags)
