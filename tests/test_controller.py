@@ -200,3 +200,51 @@ def test_one_point_of_the_swing_foot_does_not_end_the_step_early(bruce, early_po
         assert first_td >= T - 1e-9  # the toe alone waits for the planned duration
     else:
         assert first_td < T - 0.02
+
+
+def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
+    """``swing_contact_hold``: a touch of the swing foot after its lift-off holds the pre-contact compensation.
+
+    The leg observer reads a scuffing swing foot's ground force as an external force and carries it for its
+    settling time after the switches open; compensated, it pressed G1's foot back into the ground and inwards
+    (docs/results.md, "Unitree G1"). The lift-off (switches still closed from the stance, then a chatter within
+    the hold) starts no hold.
+    """
+    import types
+
+    assert ControllerConfig().swing_contact_hold == pytest.approx(0.02)
+    ctl = BipedController(bruce, "proposed", ControllerConfig(swing_contact_hold=0.02), jit=False)
+    ctl.gait = types.SimpleNamespace(swing_side="right")  # the hold reads only the swing side of the gait
+    right = list(ctl._foot_points[0])
+    n_p = bruce.n_points
+
+    def tick(t, touching, value):
+        contacts = np.zeros(n_p, dtype=bool)
+        contacts[right] = touching
+        return float(ctl._swing_contact_hold(t, contacts, np.full(bruce.nv, value))[0])
+
+    dt = 0.002
+    # lift-off: closed switches, then a chatter 10 ms later: passed through (the observer counts it stance-side)
+    assert tick(0.0, True, 1.0) == 1.0
+    assert tick(dt, False, 2.0) == 2.0
+    assert tick(0.01, True, 3.0) == 3.0
+    for k in range(6, 20):  # clear for 28 ms: lifted off; a push is compensated as estimated
+        assert tick(k * dt, False, 5.0) == 5.0
+    # a scuff at 40-44 ms: the ground's reaction (80) is not compensated, the push (5) is, until 20 ms after it
+    for k in range(20, 23):
+        assert tick(k * dt, True, 0.0) == 5.0
+    for k in range(23, 32):
+        assert tick(k * dt, False, 80.0) == 5.0
+    assert tick(0.066, False, 7.0) == 7.0
+    # a new step: the other foot swings, nothing is held from the previous one
+    ctl.gait.swing_side = "left"
+    assert tick(0.07, False, 9.0) == 9.0
+
+
+def test_swing_contact_hold_off_passes_the_estimate(bruce):
+    ctl = BipedController(bruce, "proposed", ControllerConfig(swing_contact_hold=0.0), jit=False)
+    q, v = bruce.stand_configuration(), np.zeros(bruce.nv)
+    contacts = np.ones(bruce.n_points, dtype=bool)
+    for k in range(3):
+        ctl.step(k * 0.002, q, v, contacts)
+    assert ctl._sw_hold_side is None  # the hold never ran

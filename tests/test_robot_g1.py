@@ -115,6 +115,7 @@ def test_g1_config_is_scaled(g1):
     base = ControllerConfig()
     assert cfg.drift.limit == pytest.approx(base.drift.limit * s.lam)  # a length: the DCM shift's bound
     assert cfg.drift.min_step_time == pytest.approx(base.drift.min_step_time * s.tau)
+    assert cfg.swing_contact_hold == pytest.approx(base.swing_contact_hold * s.tau)  # a duration
 
 
 def momentum_wbc_load(name):
@@ -140,3 +141,17 @@ def test_g1_walks_in_place_and_forward_briefly():
     assert x[-1] - x[0] > 0.4, x[-1] - x[0]
     applied = np.linalg.norm(res.log["push_force"], axis=1).max()
     assert applied == pytest.approx(5.0 * momentum_wbc_load("g1").mass / 4.4497076, rel=1e-6)
+
+
+def test_g1_proposed_walks_after_the_batterys_late_forward_swing_push():
+    """The battery's 75 N (10 N-equivalent) forward push on G1's right swing foot, 0.1 s into the step, released
+    at touchdown (``battery --robot g1 --short --groups swing``): proposed walks the 5 s. Without
+    ``swing_contact_hold`` the scuffing foot's ground force was compensated as an external force (up to 78 N
+    down, 30 N inwards), the foot landed 11 cm inside its target and proposed fell at 4.45 s."""
+    from momentum_wbc.sim.battery import WALK_START
+    from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults, with_push
+
+    cfg = scenario_defaults("swing-push", controller="proposed", robot="g1", walk_start=WALK_START, duration=5.0)
+    cfg = with_push(cfg, force=(10.0, 0.0, 0.0), start=3.0, phase_delay=0.1)
+    s = run_scenario(cfg).summary
+    assert not s["fell"], s

@@ -158,6 +158,18 @@ class ControllerConfig:
             the CoM task it makes the CoM drift at every step. 40 ms: 7 of 10 seeds on 1 cm boards (20 ms: 1,
             none: 0) and 49/60 on the swing-push grid, but the single default 5 N swing-push run falls at
             4.24 s (it walks without the hold). 0 disables it (before issue #13).
+        swing_contact_hold: mode ``"proposed"``: while a switch of the swing foot touches and for this long
+            after the last one opened [s], the swing-side compensation of eq 33 is held at its last value from
+            before the contact; only touches after the lift-off count (once the foot has been clear of the
+            ground for this long in one stretch: a scuff, or the touchdown). The leg observer takes the WBC's
+            forces as the ground force (eqs 6-8), zero on a swing foot, so a swing foot that scuffs the ground
+            shows the ground's reaction in its estimate, and the 3rd-order estimate carries it for its settling
+            time after the switches open (0.06 s at 110 rad/s); eq 33 then compensates the ground's push as an
+            external force on a foot in the air, pressing it back into the ground and sideways. On G1 (0.027 s
+            scaled) after the 75 N forward swing-foot push of the battery: without it the scuffing foot got
+            up to 78 N down and 30 N inwards, landed 5-11 cm inside its target, and proposed fell at all three
+            battery onsets; with it all three walk (docs/results.md, "Unitree G1"). 0.04 s walked fewer extra
+            onsets on G1. 0 disables it (before).
         standing_kp, standing_kd: horizontal CoM PD in double support [N/m], [N s/m].
         velocity_integral_gain: per-step integral gain of the commanded velocity against the measured mean
             CoM velocity of each step (heading frame); the planner receives the corrected command. Not in
@@ -313,6 +325,7 @@ class ControllerConfig:
     stance_compensation_source: str = "leg"
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
+    swing_contact_hold: float = 0.02
     stance_from_switches: bool = False
     force_feedforward: bool = False
     force_feedforward_margin: float = 0.01
@@ -376,6 +389,11 @@ class BipedController:
         self._foot_contact_prev = np.zeros(2, dtype=bool)
         self._hold_until = -1.0
         self._tau_st_held = None
+        self._sw_hold_side: str | None = None  # config.swing_contact_hold: the swing side the hold belongs to
+        self._sw_hold_until = -1.0
+        self._sw_clear_since = math.inf  # the swing foot's switches have all been open since then [s]
+        self._sw_lifted = False  # the swing foot has been clear for swing_contact_hold in one stretch this step
+        self._tau_sw_clean: np.ndarray | None = None  # the last swing compensation formed clear of the ground
         if mode == "proposed":
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
             self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg, jit=jit)
@@ -676,6 +694,41 @@ class BipedController:
         self._tau_st_held = tau_st.copy()
         return tau_st
 
+    def _swing_contact_hold(self, t: float, contacts: np.ndarray, tau_sw: np.ndarray) -> np.ndarray:
+        """``ControllerConfig.swing_contact_hold``: the swing compensation held through the swing foot's contacts.
+
+        A touching switch of the swing foot, once the foot has lifted off (been clear of the ground for
+        ``swing_contact_hold`` in one stretch in this step), (re)starts a hold of ``swing_contact_hold`` seconds,
+        during which the value of the last tick clear of the ground and of any hold is returned (zero if there was
+        none). The lift-off itself starts no hold, its toe or heel chattering on the ground included (BRUCE: a
+        touch 10-20 ms after the lift-off; held there for 0.04 s, the compensation of the paper's 5 N push starting
+        with the swing came 40 ms late and the swing error went from 1.3 to 2.8 cm): while its switches touch the
+        estimate is counted stance-side, as before.
+        """
+        side = self.gait.swing_side
+        if side is None:
+            self._sw_hold_side = None
+            return tau_sw
+        hold = self.config.swing_contact_hold
+        if side != self._sw_hold_side:  # a new step: the foot is lifting off, nothing of this swing is known yet
+            self._sw_hold_side = side
+            self._sw_hold_until = -1.0
+            self._sw_clear_since = math.inf
+            self._sw_lifted = False
+            self._tau_sw_clean = np.zeros_like(tau_sw)
+        if any(contacts[i] for i in self._foot_points[FEET.index(side)]):
+            self._sw_clear_since = math.inf
+            if self._sw_lifted:  # a touch after the lift-off: a scuff (or the touchdown)
+                self._sw_hold_until = t + hold
+        else:
+            self._sw_clear_since = min(self._sw_clear_since, t)
+            if t - self._sw_clear_since >= hold:
+                self._sw_lifted = True
+        if t < self._sw_hold_until:
+            return self._tau_sw_clean
+        self._tau_sw_clean = tau_sw.copy()
+        return tau_sw
+
     def _joint_command(self, sol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Eq 41 within the torque limits.
 
@@ -906,7 +959,10 @@ class BipedController:
                 tau_st = self._stance_filter.update(tau_st).copy()
             if cfg.stance_touchdown_hold > 0 and tau_st is not None:
                 tau_st = self._touchdown_hold(t, contacts, tau_st)
-            return tau_st, (est.tau_ext_swing if cfg.compensate_swing else None), info
+            tau_sw = est.tau_ext_swing if cfg.compensate_swing else None
+            if tau_sw is not None and cfg.swing_contact_hold > 0:
+                tau_sw = self._swing_contact_hold(t, contacts, tau_sw)
+            return tau_st, tau_sw, info
         if self.com_observer is not None:
             w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
             tau_st = np.zeros(robot.nv)
@@ -961,6 +1017,8 @@ class BipedController:
         _observer_sums(obs_info)  # logging, after the stage's clock
         if tau_st is not None:  # the CoM task's compensation as applied (after the filter and the hold)
             obs_info["stance_compensation"] = tau_st[:6]
+        if tau_sw is not None:  # the swing task's (eq 33) as applied (after swing_contact_hold)
+            obs_info["swing_compensation"] = tau_sw[:6]
         if self.config.force_feedforward and self.com_observer is not None:  # for the next tick's planner
             w = obs_info["com_wrench"] if "com_wrench" in obs_info else obs_info["planner_wrench"]
             fx, fy = float(w[0]), float(w[1])

@@ -183,6 +183,7 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         path_proportional_gate=base.path_proportional_gate * lam,
         edge_contact_height=base.edge_contact_height * lam,
         stand_dcm_margin=base.stand_dcm_margin * lam,
+        swing_contact_hold=base.swing_contact_hold * tau,
         start_shift_time=base.start_shift_time * tau,
         start_shift_offset=base.start_shift_offset * lam,
         start_dcm_tolerance=base.start_dcm_tolerance * lam,
