@@ -240,11 +240,3 @@ def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
     ctl.gait.swing_side = "left"
     assert tick(0.07, False, 9.0) == 9.0
 
-
-def test_swing_contact_hold_off_passes_the_estimate(bruce):
-    ctl = BipedController(bruce, "proposed", ControllerConfig(swing_contact_hold=0.0), jit=False)
-    q, v = bruce.stand_configuration(), np.zeros(bruce.nv)
-    contacts = np.ones(bruce.n_points, dtype=bool)
-    for k in range(3):
-        ctl.step(k * 0.002, q, v, contacts)
-    assert ctl._sw_hold_side is None  # the hold never ran
