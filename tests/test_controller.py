@@ -239,4 +239,3 @@ def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
     # a new step: the other foot swings, nothing is held from the previous one
     ctl.gait.swing_side = "left"
     assert tick(0.07, False, 9.0) == 9.0
-
