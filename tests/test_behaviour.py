@@ -430,6 +430,35 @@ def test_first_foothold_stays_within_the_swing_foots_reach():
     assert kinematic_wins < 100  # measured with force_feedforward=True: one backward step at step_x_min
 
 
+def test_swing_acceleration_bounds_the_swing_reference_in_the_loop():
+    """``PlannerConfig.swing_acceleration`` in a user's loop (6 N forward on the torso, the recovery's steps are
+    long and fast): the controller gives the planner the swing reference's state every tick, and the reference the
+    WBC gets then stays within the bound horizontally (5 % for the sampling of ``quintic_reach``, after each step's
+    first 10 ms, whose plan starts the swing from rest), where without the bound it reaches more than twice it.
+    Measured: 15.0 m/s^2 with the bound at 15 (BRUCE falls at the recovery then, too slow a swing: the check runs
+    until the fall), 70 m/s^2 without."""
+    import dataclasses
+
+    def peak(a_max):
+        robot = momentum_wbc.load_robot("bruce")
+        base = ControllerConfig()
+        cfg = dataclasses.replace(base, planner=dataclasses.replace(base.planner, swing_acceleration=a_max))
+        ctl = BipedController(robot, mode="proposed", config=cfg)
+        worst = 0.0
+        for t, _ in _walk_under_6N_forward_torso_push(robot, ctl, duration=3.0):
+            g = ctl.gait
+            if robot.com[2] < 0.3:
+                break
+            if g.walking and g.swing_side is not None and t - g.step_start > 0.01:
+                _, _, acc = ctl.swing.evaluate(t)
+                worst = max(worst, float(np.max(np.abs(acc[:2]))))
+        return worst
+
+    a_max = 15.0
+    assert peak(a_max) <= 1.05 * a_max
+    assert peak(math.inf) > 2.0 * a_max
+
+
 def test_proposed_walks_on_after_6N_forward_on_the_torso_at_any_of_four_onsets():
     """6 N forward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s (the loop of the test above). With the
     model 0.2.0 defaults proposed fell at all four onsets in the scenario runner, after the push's release
