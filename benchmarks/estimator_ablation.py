@@ -9,8 +9,11 @@ fell on its sensors"), or a truth run with a change of the push:
   ``noavg`` (one IMU sample per tick instead of the mean of the 1 kHz samples), ``settle=S``
   (``velocity_settle``), ``psettle=S`` (``pattern_settle``), ``kf.NAME=X`` (a ``BaseKalmanFilterConfig`` field,
   e.g. ``kf.accel_noise=0.5``);
-* hybrids ``H_pos`` (``H_posz``, ``H_posxy``), ``H_vel``, ``H_ori``, ``H_joint``: the controller gets simulator
-  truth for that part of the state and the estimate for the rest;
+* ``nogyronoise``, ``noaccelnoise``, ``nojvnoise`` (joint rates), ``noquant`` (encoder quantization): the parts
+  of ``nonoise``;
+* hybrids ``H_pos`` (``H_posz``, ``H_posxy``), ``H_vel``, ``H_ori`` (``H_quat``: orientation, ``H_rate``: base
+  angular rate), ``H_joint`` (``H_jvel``: joint rates only): the controller gets simulator truth for that part of
+  the state and the estimate for the rest;
 * ``truth``, ``F=N`` (swing push of N newton), ``T=N`` (torso push of -N newton), ``onset=S``.
 
 Usage::
@@ -20,6 +23,12 @@ Usage::
     PYTHONPATH=src python benchmarks/estimator_ablation.py plot OUT.png RUN.npz [RUN.npz ...]
     PYTHONPATH=src python benchmarks/estimator_ablation.py record walk20 proposed 0 /tmp/rec.pkl
     PYTHONPATH=src python benchmarks/estimator_ablation.py replay /tmp/rec.pkl default hold_contact=True
+    PYTHONPATH=src python benchmarks/estimator_ablation.py rate torso-back proposed default H_ori --seeds 0-7
+    PYTHONPATH=src python benchmarks/estimator_ablation.py rate torso-back proposed truth --onsets 2.989:3.019:0.002
+
+``rate`` runs each variant over noise seeds (or push onsets) in one subprocess per run, one at a time, and
+prints each run's JSON line and, per variant, the number of runs that walked (a marginal cell is a rate, not
+one run).
 
 Prints one JSON line per run and saves the per-tick log (``.npz``, including ``qpos``).
 """
@@ -87,6 +96,14 @@ def _config(kind: str, controller: str, seed: int, variant: str):
         elif name == "nonoise":
             noise = dataclasses.replace(noise, gyro_noise=0, accel_noise=0, joint_position_noise=0,
                                         joint_velocity_noise=0, encoder_resolution=0)  # fmt: skip
+        elif name == "nogyronoise":
+            noise = dataclasses.replace(noise, gyro_noise=0)
+        elif name == "noaccelnoise":
+            noise = dataclasses.replace(noise, accel_noise=0)
+        elif name == "nojvnoise":
+            noise = dataclasses.replace(noise, joint_velocity_noise=0)
+        elif name == "noquant":
+            noise = dataclasses.replace(noise, encoder_resolution=0)
         elif name == "noswitch":
             noise = dataclasses.replace(noise, switch_delay=0.0, switch_bounce=0.0)
         elif name == "nobounce":
@@ -156,6 +173,12 @@ def _install_hybrid(parts: set[str]) -> None:
                 v[:3] = vt[:3]
             if "ori" in parts:
                 q[3:7], v[3:6] = qt[3:7], vt[3:6]
+            if "quat" in parts:
+                q[3:7] = qt[3:7]
+            if "rate" in parts:
+                v[3:6] = vt[3:6]
+            if "jvel" in parts:
+                v[6:] = vt[6:]
             if "joint" in parts:
                 q[7:], v[6:] = qt[7:], vt[6:]
             return q, v
@@ -329,6 +352,38 @@ def replay(args) -> None:
                           "pos_err_end_mm": np.round(1e3 * perr[-1], 1).tolist()}))  # fmt: skip
 
 
+def _range(spec: str, cast):
+    """``"0-7"`` / ``"0,3,5"`` (seeds) or ``"A:B:STEP"`` (onsets, B included) as a list."""
+    if ":" in spec:
+        a, b, step = (float(x) for x in spec.split(":"))
+        return [round(a + i * step, 6) for i in range(int(round((b - a) / step)) + 1)]
+    out = []
+    for part in spec.split(","):
+        lo, _, hi = part.partition("-")
+        out += list(range(int(lo), int(hi) + 1)) if hi else [cast(lo)]
+    return out
+
+
+def rate(args) -> None:
+    """Each variant over seeds (``--seeds``) or push onsets (``--onsets``, noise seed = index): walk counts."""
+    import subprocess
+
+    for variant in args.variants:
+        runs = []
+        if args.onsets:
+            for i, s in enumerate(_range(args.onsets, float)):
+                runs.append((i if args.onset_seeds else 0, f"{variant}+onset={s:.3f}"))
+        else:
+            runs = [(seed, variant) for seed in _range(args.seeds, int)]
+        walked = 0
+        for seed, var in runs:
+            cmd = [sys.executable, __file__, args.kind, args.controller, str(seed), var, "--out", args.out]
+            line = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1]
+            print(line, flush=True)
+            walked += not json.loads(line)["fell"]
+        print(json.dumps({"variant": variant, "walked": walked, "runs": len(runs)}), flush=True)
+
+
 def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO)
     argv = sys.argv[1:] if argv is None else argv
@@ -356,6 +411,17 @@ def main(argv=None) -> int:
         p.add_argument("--t0", type=float, default=1.0, help="RMS from this time [s]")
         p.add_argument("--t1", type=float, default=None, help="... to this time [s] (default: the end)")
         replay(p.parse_args(argv))
+    elif argv and argv[0] == "rate":
+        p = argparse.ArgumentParser()
+        p.add_argument("cmd")
+        p.add_argument("kind")
+        p.add_argument("controller")
+        p.add_argument("variants", nargs="+")
+        p.add_argument("--seeds", default="0-7", help="noise seeds, e.g. 0-7 or 0,3,5")
+        p.add_argument("--onsets", default=None, help="push onsets A:B:STEP [s] instead of seeds (seed 0)")
+        p.add_argument("--onset-seeds", action="store_true", help="with --onsets: noise seed = the onset's index")
+        p.add_argument("--out", default="runs/estimator-ablation")
+        rate(p.parse_args(argv))
     elif argv and argv[0] == "plot":
         p = argparse.ArgumentParser()
         p.add_argument("cmd")
