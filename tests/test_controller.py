@@ -202,6 +202,23 @@ def test_one_point_of_the_swing_foot_does_not_end_the_step_early(bruce, early_po
         assert first_td < T - 0.02
 
 
+def test_swing_contact_hold_defaults_by_the_touchdown_rule(bruce):
+    """``swing_contact_hold=None`` (default): off when one point's touch can end the step (BRUCE's line feet),
+    ``SWING_CONTACT_HOLD`` when the touchdown needs more points (G1's soles: touchdown on 3 of 4 corners).
+
+    On BRUCE's 2 cm boards the hold acted on lift-off stubs and on toes resting on board edges (the edge
+    rule), held 0.1-0.4 N and walked 83 of 120 runs against 98 without (docs/terrain_diagnosis.md, last
+    section); on G1 it is what makes the battery's late forward swing push walk (tests/test_robot_g1.py).
+    """
+    from momentum_wbc.controller import SWING_CONTACT_HOLD, resolve_swing_contact_hold
+
+    assert ControllerConfig().swing_contact_hold is None
+    assert BipedController(bruce, "proposed", ControllerConfig(), jit=False).swing_contact_hold == 0.0
+    assert resolve_swing_contact_hold(ControllerConfig(touchdown_min_points=2)) == SWING_CONTACT_HOLD
+    assert resolve_swing_contact_hold(ControllerConfig(touchdown_min_points=2), 1.5) == 1.5 * SWING_CONTACT_HOLD
+    assert resolve_swing_contact_hold(ControllerConfig(swing_contact_hold=0.03), 1.5) == 0.03  # explicit: as set
+
+
 def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
     """``swing_contact_hold``: a touch of the swing foot after its lift-off holds the pre-contact compensation.
 
@@ -212,8 +229,8 @@ def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
     """
     import types
 
-    assert ControllerConfig().swing_contact_hold == pytest.approx(0.02)
     ctl = BipedController(bruce, "proposed", ControllerConfig(swing_contact_hold=0.02), jit=False)
+    assert ctl.swing_contact_hold == pytest.approx(0.02)
     ctl.gait = types.SimpleNamespace(swing_side="right")  # the hold reads only the swing side of the gait
     right = list(ctl._foot_points[0])
     n_p = bruce.n_points

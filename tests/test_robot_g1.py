@@ -115,7 +115,22 @@ def test_g1_config_is_scaled(g1):
     base = ControllerConfig()
     assert cfg.drift.limit == pytest.approx(base.drift.limit * s.lam)  # a length: the DCM shift's bound
     assert cfg.drift.min_step_time == pytest.approx(base.drift.min_step_time * s.tau)
-    assert cfg.swing_contact_hold == pytest.approx(base.swing_contact_hold * s.tau)  # a duration
+    # a duration; on by default for G1's four-corner soles (touchdown on 3), off for BRUCE's line feet
+    from momentum_wbc.controller import SWING_CONTACT_HOLD
+
+    assert base.swing_contact_hold is None
+    assert cfg.swing_contact_hold == pytest.approx(SWING_CONTACT_HOLD * s.tau)
+    assert scaled_config_with(g1, swing_contact_hold=0.0).swing_contact_hold == 0.0  # an explicit value is scaled
+    assert scaled_config_with(g1, swing_contact_hold=0.01).swing_contact_hold == pytest.approx(0.01 * s.tau)
+
+
+def scaled_config_with(robot, **fields):
+    import dataclasses
+
+    from momentum_wbc.controller import ControllerConfig
+    from momentum_wbc.tuning import scaled_controller_config
+
+    return scaled_controller_config(robot, dataclasses.replace(ControllerConfig(), **fields))
 
 
 def momentum_wbc_load(name):

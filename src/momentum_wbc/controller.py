@@ -41,6 +41,8 @@ from .wbc import _kernels as _wk
 LOGGER = logging.getLogger(__name__)
 
 MODES = ("standard", "com", "proposed")
+#: ``ControllerConfig.swing_contact_hold`` for a foot whose touchdown needs more than one point [s]
+SWING_CONTACT_HOLD = 0.02
 
 #: The paper's swing rows (toe x, y, z; heel y, z) and the ones used when the heading points along y.
 _DEFAULT_SWING_ROWS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
@@ -169,7 +171,15 @@ class ControllerConfig:
             scaled) after the 75 N forward swing-foot push of the battery: without it the scuffing foot got
             up to 78 N down and 30 N inwards, landed 5-11 cm inside its target, and proposed fell at all three
             battery onsets; with it all three walk (docs/results.md, "Unitree G1"). 0.04 s walked fewer extra
-            onsets on G1. 0 disables it (before).
+            onsets on G1. 0 disables it. ``None`` (default): by the touchdown rule,
+            :data:`SWING_CONTACT_HOLD` (0.02 s) when ``touchdown_min_points > 1`` (a touch of one or two of
+            G1's sole corners late in the swing is a scuff that the swing goes on through) and 0 when one
+            point's touch can end the step (BRUCE's line foot: the touches it goes on through are lift-off
+            stubs and a toe resting on a board edge while the heel comes down). On BRUCE's 2 cm boards the
+            hold there held 0.1-0.4 N (median) and kept out post-contact estimates of 4-6 N (median) and
+            walked 83 of 120 runs (seeds 0-39 at 0.1995/0.2/0.2005 m/s) against 98 without; it changed
+            nothing measured on BRUCE's swing pushes (docs/terrain_diagnosis.md, last section).
+            ``momentum_wbc.tuning`` scales the resolved value with the robot.
         standing_kp, standing_kd: horizontal CoM PD in double support [N/m], [N s/m].
         velocity_integral_gain: per-step integral gain of the commanded velocity against the measured mean
             CoM velocity of each step (heading frame); the planner receives the corrected command. Not in
@@ -325,7 +335,7 @@ class ControllerConfig:
     stance_compensation_source: str = "leg"
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
-    swing_contact_hold: float = 0.02
+    swing_contact_hold: float | None = None
     stance_from_switches: bool = False
     force_feedforward: bool = False
     force_feedforward_margin: float = 0.01
@@ -348,6 +358,18 @@ class ControllerConfig:
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
     com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))
     leg_observer: LegObserverConfig = field(default_factory=lambda: LegObserverConfig(formulation="exact"))
+
+
+def resolve_swing_contact_hold(config: ControllerConfig, scale: float = 1.0) -> float:
+    """``config.swing_contact_hold`` [s]; ``None`` resolves by the touchdown rule (``ControllerConfig``).
+
+    ``scale`` multiplies the default (:data:`SWING_CONTACT_HOLD`), the robot's time scale in
+    ``momentum_wbc.tuning``; a value set explicitly is returned as it is.
+    """
+    hold = config.swing_contact_hold
+    if hold is None:
+        return SWING_CONTACT_HOLD * scale if config.touchdown_min_points > 1 else 0.0
+    return float(hold)
 
 
 class BipedController:
@@ -394,6 +416,8 @@ class BipedController:
         self._sw_clear_since = math.inf  # the swing foot's switches have all been open since then [s]
         self._sw_lifted = False  # the swing foot has been clear for swing_contact_hold in one stretch this step
         self._tau_sw_clean: np.ndarray | None = None  # the last swing compensation formed clear of the ground
+        #: ``config.swing_contact_hold`` resolved [s] (``None``: by ``touchdown_min_points``)
+        self.swing_contact_hold = resolve_swing_contact_hold(cfg)
         if mode == "proposed":
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
             self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg, jit=jit)
@@ -709,7 +733,7 @@ class BipedController:
         if side is None:
             self._sw_hold_side = None
             return tau_sw
-        hold = self.config.swing_contact_hold
+        hold = self.swing_contact_hold
         if side != self._sw_hold_side:  # a new step: the foot is lifting off, nothing of this swing is known yet
             self._sw_hold_side = side
             self._sw_hold_until = -1.0
@@ -965,7 +989,7 @@ class BipedController:
             if cfg.stance_touchdown_hold > 0 and tau_st is not None:
                 tau_st = self._touchdown_hold(t, contacts, tau_st)
             tau_sw = est.tau_ext_swing if cfg.compensate_swing else None
-            if tau_sw is not None and cfg.swing_contact_hold > 0:
+            if tau_sw is not None and self.swing_contact_hold > 0:
                 tau_sw = self._swing_contact_hold(t, contacts, tau_sw)
             return tau_st, tau_sw, info
         if self.com_observer is not None:

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import ControllerConfig
+from .controller import ControllerConfig, resolve_swing_contact_hold
 from .model.base import FEET
 
 LOGGER = logging.getLogger(__name__)
@@ -183,7 +183,12 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         path_proportional_gate=base.path_proportional_gate * lam,
         edge_contact_height=base.edge_contact_height * lam,
         stand_dcm_margin=base.stand_dcm_margin * lam,
-        swing_contact_hold=base.swing_contact_hold * tau,
+        # None (the default) resolves by the touchdown rule: on by default for feet that need three points
+        swing_contact_hold=resolve_swing_contact_hold(
+            dataclasses.replace(base, touchdown_min_points=touchdown_points), tau
+        )
+        if base.swing_contact_hold is None
+        else base.swing_contact_hold * tau,
         start_shift_time=base.start_shift_time * tau,
         start_shift_offset=base.start_shift_offset * lam,
         start_dcm_tolerance=base.start_dcm_tolerance * lam,
