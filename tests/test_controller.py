@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 import momentum_wbc
-from momentum_wbc.controller import BipedController, ControllerConfig
+from momentum_wbc.controller import BipedController, ControllerConfig, swing_rows_for_yaw
 from momentum_wbc.sim.plant import MujocoPlant
+from momentum_wbc.tuning import controller_config_for
 
 
 @pytest.fixture(scope="module")
@@ -154,6 +155,46 @@ def test_turning_in_place_keeps_the_hip_yaw_off_its_limit(bruce):
         assert bruce.com[2] > 0.3, f"fell at t={t:.2f}"
     assert ctl.gait.heading > 2.0  # turned past 90 deg
     assert worst < 1.2, worst
+
+
+def _swing_yaw_gain(rows, offsets, yaw):
+    """The largest |d(tracked world coordinate)/d(foot yaw)| [m/rad] of the rows of points other than point 0."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    best = 0.0
+    for p, a in rows:
+        if p != 0 and a < 2:
+            dx, dy = offsets[p][:2] - offsets[0][:2]
+            wx, wy = c * dx - s * dy, s * dx + c * dy
+            best = max(best, abs((-wy, wx)[a]))
+    return best
+
+
+@pytest.mark.parametrize("name", ["bruce", "g1"])
+def test_swing_rows_see_the_foot_yaw_at_every_heading(name):
+    """Turning: the swing rows chosen at lift-off keep the foot's yaw observable at every heading. G1's 6-DoF rows
+    (corner 0 x, y, z; corner 1 z; corner 2 y, z) saw it only through corner 2's y, gain L |cos(heading)|; the row
+    switch was BRUCE's rows only, and turning in place at 0.5 rad/s the G1 feet fell 24-90 deg behind the heading
+    from 270 deg on (hip yaws -1.8 rad) and it fell at 12.1 s (docs/results.md, Unitree G1)."""
+    robot = momentum_wbc.load_robot(name)
+    ctl = BipedController(robot, mode="standard", config=controller_config_for(robot))
+    ctl.step(0.0, robot.stand_configuration(), np.zeros(robot.nv), np.ones(robot.n_points, bool))
+    offsets = ctl._point_offsets[0]
+    length = float(np.ptp(offsets[:, 0]))
+    for heading in np.linspace(0.0, 2.0 * math.pi, 25):
+        ctl.gait.heading = float(heading)
+        ctl._begin_step(0.0)
+        assert _swing_yaw_gain(ctl.wbc.swing_rows, offsets, heading) >= 0.7 * length, (name, heading)
+
+
+def test_swing_rows_for_yaw_is_the_paper_rows_switch():
+    """The general rule is the paper rows' switch at +-45 deg: toe x, y, z, heel y, z -> heel x towards +-90 deg."""
+    rows = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
+    offsets = np.array([(0.05, 0.0, -0.02), (-0.035, 0.0, -0.02)])
+    for yaw in np.linspace(-math.pi, math.pi, 73):
+        along_x = abs(math.cos(yaw)) >= abs(math.sin(yaw))
+        expect = rows if along_x else ((0, 0), (0, 1), (0, 2), (1, 0), (1, 2))
+        assert swing_rows_for_yaw(rows, offsets, yaw) == expect, yaw
+    assert swing_rows_for_yaw(((0, 2), (1, 2)), offsets, 1.5) == ((0, 2), (1, 2))  # nothing pins x and y
 
 
 @pytest.mark.parametrize("tolerance", [float("inf"), 1e-4])

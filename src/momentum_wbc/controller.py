@@ -44,9 +44,37 @@ MODES = ("standard", "com", "proposed")
 #: ``ControllerConfig.swing_contact_hold`` for a foot whose touchdown needs more than one point [s]
 SWING_CONTACT_HOLD = 0.02
 
-#: The paper's swing rows (toe x, y, z; heel y, z) and the ones used when the heading points along y.
-_DEFAULT_SWING_ROWS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
-_SWING_ROWS_ALONG_Y = ((0, 0), (0, 1), (0, 2), (1, 0), (1, 2))
+
+
+def swing_rows_for_yaw(rows, offsets, yaw: float) -> tuple[tuple[int, int], ...]:
+    """The swing rows ``rows`` with each lone horizontal row moved to the axis that sees the foot's yaw at ``yaw``.
+
+    ``rows`` are ``(point index in the foot, axis)`` pairs (``WBCConfig.swing_rows``) and ``offsets`` the foot's
+    point offsets in the foot frame [m]. The first point tracked in both x and y pins the foot's horizontal
+    position; another point tracked in one horizontal axis only sees the yaw through that axis with the gain
+    ``|d(world axis)/d yaw|`` of its offset from the first point, ``|L sin|`` or ``|L cos|`` of the foot's yaw:
+    the row goes to the other horizontal axis where that gain is larger. The paper's rows (toe x, y, z; heel y,
+    z) become toe x, y, z, heel x, z when the foot points closer to +-90 deg than to 0/180; a 6-DoF leg's rows
+    (corner 0 x, y, z; corner 1 z; corner 2 y, z) likewise move corner 2 to x. Rows without such a point are
+    returned as they are.
+    """
+    rows = tuple((int(p), int(a)) for p, a in rows)
+    pinned = [p for p, a in rows if a == 0 and (p, 1) in rows]
+    if not pinned:
+        return rows
+    p0 = pinned[0]
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = []
+    for p, a in rows:
+        if a < 2 and p != p0 and (p, 1 - a) not in rows:
+            dx = float(offsets[p][0] - offsets[p0][0])
+            dy = float(offsets[p][1] - offsets[p0][1])
+            wx, wy = c * dx - s * dy, s * dx + c * dy  # the offset in the world frame
+            gain = (abs(wy), abs(wx))  # |d/dyaw| of the world x and y of the offset
+            if gain[1 - a] > gain[a]:
+                a = 1 - a
+        out.append((p, a))
+    return tuple(out)
 
 
 @dataclass
@@ -398,6 +426,11 @@ class BipedController:
         cfg = self.config
         self._jit = use_jit(jit)
         self.wbc = WeightedWBC(robot, cfg.wbc, jit=jit)
+        #: per foot, its contact points' offsets in the foot frame [m] (the swing rows' yaw gains)
+        self._point_offsets = [
+            np.array([robot.config.contact_points[int(i)].offset for i in robot.foot_point_index[f]], dtype=float)
+            for f in range(2)
+        ]
         self.planner = DCMStepPlanner(cfg.planner, jit=jit)
         self.omega = cfg.planner.omega
         self.limiter = TorqueLimiter(robot.torque_limits, robot.coupled_torque_limits, jit=jit)
@@ -562,12 +595,11 @@ class BipedController:
         g.target_yaw = self._foot_yaw(sw)
         self._lift_off_xy = (float(g.target[0]), float(g.target[1]))
         self.planner.set_swing_origin(g.target)  # the lift-off point bounds the foot's reach
-        if tuple(self.config.wbc.swing_rows) == _DEFAULT_SWING_ROWS:
-            # Toe x, y, z and heel y, z see the foot's yaw only while the foot points along x: towards +-90 deg of
-            # heading the heel's x replaces its y (turning in place, the right hip yaw otherwise drifted to its
-            # -pi/2 limit by 5 s and BRUCE fell: docs/walking_diagnosis.md).
-            along_x = abs(math.cos(g.heading)) >= abs(math.sin(g.heading))
-            self.wbc.set_swing_rows(_DEFAULT_SWING_ROWS if along_x else _SWING_ROWS_ALONG_Y)
+        # A lone horizontal row of a second point sees the foot's yaw only while the foot points along that row's
+        # axis' normal: towards +-90 deg of heading it moves to the other axis (turning in place, BRUCE's right
+        # hip yaw otherwise drifted to its -pi/2 limit by 5 s, and G1's feet lagged the heading by 24-90 deg from
+        # 270 deg on and it fell: docs/walking_diagnosis.md, docs/results.md).
+        self.wbc.set_swing_rows(swing_rows_for_yaw(self.config.wbc.swing_rows, self._point_offsets[sw], g.heading))
         p = robot.foot_pos[sw]
         self.swing.start(t, p, np.array(self._foot_target()), t + g.T)
 

@@ -31,7 +31,9 @@ class WBCConfig:
         kp_joint, kd_joint: joint PD of eq 41 [N m/rad], [N m s/rad].
         swing_rows: which coordinates of which swing contact point the swing task tracks, as
             ``(point_index_in_foot, axis)`` pairs; the paper tracks the toe's x, y, z and the heel's y, z (5 rows
-            for a 5-DoF leg), so the heel's x is left free.
+            for a 5-DoF leg), so the heel's x is left free. At each lift-off the controller moves a point's lone
+            horizontal row to the axis that sees the foot's yaw at the gait heading
+            (:func:`momentum_wbc.controller.swing_rows_for_yaw`).
         w_orientation: weight of the base-orientation acceleration task (not in the paper; BRUCE's official
             WBC uses 10), see ``angular_task``.
         kp_orientation, kd_orientation: its PD gains [1/s^2], [1/s] on the base orientation error

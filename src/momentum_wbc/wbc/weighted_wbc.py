@@ -183,7 +183,8 @@ class WeightedWBC:
         The same number of rows as ``config.swing_rows`` (the QP's size is fixed). Both the NumPy and the compiled
         path read the index arrays rebuilt here. The controller uses it to keep the swing foot's yaw observable
         when the gait heading turns towards +-90 deg, where the default rows (toe x, y, z, heel y, z) no longer see
-        the foot's yaw: the heel's x replaces its y there.
+        the foot's yaw: the heel's x replaces its y there (and a 6-DoF leg's corner 2 x its y;
+        :func:`momentum_wbc.controller.swing_rows_for_yaw`).
 
         Raises:
             InputError: a different number of rows, or an axis outside 0-2 or a point index outside the foot.
