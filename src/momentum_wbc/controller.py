@@ -45,7 +45,6 @@ MODES = ("standard", "com", "proposed")
 SWING_CONTACT_HOLD = 0.02
 
 
-
 def swing_rows_for_yaw(rows, offsets, yaw: float) -> tuple[tuple[int, int], ...]:
     """The swing rows ``rows`` with each lone horizontal row moved to the axis that sees the foot's yaw at ``yaw``.
 
