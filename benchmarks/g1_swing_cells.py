@@ -22,12 +22,14 @@ world x, y, z [N] and the yaw moment about the foot frame's origin [N m]).
 from __future__ import annotations
 
 import argparse
-import ast
-import dataclasses
 import logging
 import pathlib
+import sys
 
 import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from walk_terrain_seeds import make_config  # noqa: E402
 
 from momentum_wbc import load_robot
 from momentum_wbc.controller import ControllerConfig
@@ -38,31 +40,16 @@ from momentum_wbc.tuning import controller_config_for, scaled_controller_config
 LOGGER = logging.getLogger("g1_swing_cells")
 
 
-def apply_overrides(cfg: ControllerConfig, overrides: str) -> ControllerConfig:
-    """``cfg`` with ``field=value`` / ``sub.field=value`` items (``;``-separated) applied."""
-    for item in (x for x in overrides.split(";") if x):
-        key, value = item.split("=", 1)
-        val = float(value) if value in ("inf", "-inf") else ast.literal_eval(value)
-        if isinstance(val, tuple) and key.endswith("w_com"):
-            val = np.array(val, dtype=float)
-        if "." in key:
-            sub, name = key.split(".", 1)
-            cfg = dataclasses.replace(cfg, **{sub: dataclasses.replace(getattr(cfg, sub), **{name: val})})
-        else:
-            cfg = dataclasses.replace(cfg, **{key: val})
-    return cfg
-
-
 def robot_config(robot_name: str, pre: str, post: str) -> ControllerConfig:
     """The robot's controller config with ``pre`` applied to the BRUCE base and ``post`` after scaling."""
     robot = load_robot(robot_name)
     if robot_name == "bruce":
-        cfg = apply_overrides(ControllerConfig(), pre)
+        cfg = make_config(pre)
     elif pre:
-        cfg = scaled_controller_config(robot, apply_overrides(ControllerConfig(), pre))
+        cfg = scaled_controller_config(robot, make_config(pre))
     else:
         cfg = controller_config_for(robot)
-    return apply_overrides(cfg, post)
+    return make_config(post, cfg)
 
 
 _ROWS: list = []

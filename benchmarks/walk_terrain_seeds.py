@@ -17,21 +17,29 @@ import dataclasses
 import logging
 import sys
 
+import numpy as np
+
 from momentum_wbc.controller import ControllerConfig
 from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
 
 LOGGER = logging.getLogger("walk_terrain_seeds")
 
 
-def make_config(overrides: str) -> ControllerConfig:
-    """A ``ControllerConfig`` with ``field=value`` / ``sub.field=value`` items (``;``-separated) applied."""
-    cfg = ControllerConfig()
+def make_config(overrides: str, base: ControllerConfig | None = None) -> ControllerConfig:
+    """``base`` (default ``ControllerConfig()``) with ``field=value`` / ``sub.field=value`` items (``;``-separated).
+
+    A tuple given for a field that holds an array (``wbc.w_com``) becomes an array.
+    """
+    cfg = ControllerConfig() if base is None else base
     for item in (x for x in overrides.split(";") if x):
         key, value = item.split("=", 1)
         val = float(value) if value in ("inf", "-inf") else ast.literal_eval(value)
+        owner, name = (cfg, key) if "." not in key else (getattr(cfg, key.split(".", 1)[0]), key.split(".", 1)[1])
+        if isinstance(val, tuple) and isinstance(getattr(owner, name, None), np.ndarray):
+            val = np.array(val, dtype=float)
         if "." in key:
-            sub, name = key.split(".", 1)
-            cfg = dataclasses.replace(cfg, **{sub: dataclasses.replace(getattr(cfg, sub), **{name: val})})
+            sub = key.split(".", 1)[0]
+            cfg = dataclasses.replace(cfg, **{sub: dataclasses.replace(owner, **{name: val})})
         else:
             cfg = dataclasses.replace(cfg, **{key: val})
     return cfg
