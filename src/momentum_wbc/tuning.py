@@ -220,9 +220,36 @@ def _g1(robot) -> ControllerConfig:
     return scaled_controller_config(robot)
 
 
+def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerConfig | None = None) -> ControllerConfig:
+    """``config`` with the weight shift's offset scaled by the stance width instead of the length scale.
+
+    ``start_shift_offset`` is the nominal DCM offset ``w / (1 + sigma)`` of eq 22 (BRUCE: 0.14 m / 4.47 =
+    0.031 m). At equal ``omega T`` (``sigma`` unchanged by the Froude scaling) it is proportional to the stance
+    width ``w``, not to ``lam``: the two agree only for a robot whose stand foot separation is BRUCE's times
+    ``lam`` (G1: 0.237 m against 0.262 m, kept at ``lam`` as measured). ``base`` is the unscaled config
+    (default: the library defaults) whose offset and planner width are the reference.
+    """
+    base = base or ControllerConfig()
+    s = robot_scale(robot)
+    offset = base.start_shift_offset * s.stance_width / base.planner.stance_width
+    return dataclasses.replace(config, start_shift_offset=offset)
+
+
+def _talos(robot) -> ControllerConfig:
+    """TALOS: BRUCE's settings scaled by the model (lam 2.35, tau 1.53, mu 20.3: docs/robots.md), the weight
+    shift's offset by the stance width (:func:`width_scaled_start_shift`).
+
+    Talos stands with its feet 0.17 m apart, 0.19 of its CoM height (BRUCE 0.38, G1 0.34): scaled by ``lam`` the
+    shift's target (0.073 m inside the stance foot's centre) lay 1.2 cm from the middle of the feet, the first
+    step went to 0.22 m outside the stance foot, the gait stepped 13.5 cm sideways and stepping in place fell
+    at 5.66 s on a narrowed step (measured). With the width-scaled 0.038 m it steps in place for 10 s.
+    """
+    return width_scaled_start_shift(robot, scaled_controller_config(robot))
+
+
 #: the controller configuration factory of each registered robot (a robot not listed gets
 #: :func:`scaled_controller_config`)
-ROBOT_TUNINGS = {"bruce": _bruce, "g1": _g1}
+ROBOT_TUNINGS = {"bruce": _bruce, "g1": _g1, "talos": _talos}
 
 
 def controller_config_for(robot) -> ControllerConfig:
@@ -241,4 +268,5 @@ __all__ = [
     "controller_config_for",
     "robot_scale",
     "scaled_controller_config",
+    "width_scaled_start_shift",
 ]
