@@ -236,13 +236,15 @@ def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerCo
 
 
 def _talos(robot) -> ControllerConfig:
-    """TALOS: BRUCE's settings scaled by the model (lam 2.35, tau 1.53, mu 20.3: docs/robots.md), the weight
-    shift's offset by the stance width (:func:`width_scaled_start_shift`).
+    """TALOS: BRUCE's settings scaled by the model, the weight shift's offset by the stance width.
 
-    Talos stands with its feet 0.17 m apart, 0.19 of its CoM height (BRUCE 0.38, G1 0.34): scaled by ``lam`` the
-    shift's target (0.073 m inside the stance foot's centre) lay 1.2 cm from the middle of the feet, the first
-    step went to 0.22 m outside the stance foot, the gait stepped 13.5 cm sideways and stepping in place fell
-    at 5.66 s on a narrowed step (measured). With the width-scaled 0.038 m it steps in place for 10 s.
+    Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift`.
+
+    Talos stands with its feet 0.17 m apart, 0.19 of its CoM height (BRUCE 0.38, G1 0.34). Scaled by ``lam`` the
+    shift's target (0.073 m inside the stance foot's centre) lay 1.2 cm from the middle of the feet, the DCM was
+    still at the middle at lift-off, the first step landed 0.305 m from the stance foot (nominal 0.17 m), the
+    whole gait stood 13.5 cm to the side and stepping in place (proposed) fell at 5.66 s on a step that came back
+    too narrow (measured). With the width-scaled 0.038 m it steps in place for 20 s in all three modes.
     """
     return width_scaled_start_shift(robot, scaled_controller_config(robot))
 

@@ -169,7 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = _Parser(add_help=False)
     g = run.add_argument_group("run options (override the scenario's defaults)")
     g.add_argument(
-        "--robot", default="bruce", help="robot name: bruce (default) or g1 (its MuJoCo scene is built from the URDF)"
+        "--robot",
+        default="bruce",
+        help="robot name: bruce (default), g1 or talos (their MuJoCo scenes are built from the URDF)",
     )
     g.add_argument("--duration", type=positive_float, metavar="S", help="simulated time [s]")
     g.add_argument("--seed", type=nonnegative_int, default=0, metavar="N", help="terrain seed (default: 0)")
@@ -178,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=vector_type(3, "FX,FY,FZ"),
         metavar="FX,FY,FZ",
         help="world-frame push force [N] for BRUCE's weight, e.g. -10,0,0; scaled by the robot's weight ratio "
-        "(x7.49 on G1) unless --push-absolute",
+        "(x7.49 on G1, x20.3 on Talos) unless --push-absolute",
     )
     g.add_argument(
         "--push-absolute", action="store_true", help="--push-force (and the scenario's push) in newtons as given"

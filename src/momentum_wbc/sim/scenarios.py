@@ -67,8 +67,8 @@ class PushConfig:
         release_on_touchdown: a swing-foot push ends when the foot touches down (as the paper's tether).
         scale_with_weight: ``force`` is given for BRUCE (the paper's robot, 4.45 kg) and is multiplied by the
             robot's weight ratio (:attr:`momentum_wbc.tuning.RobotScale.weight_ratio`: 1 for BRUCE, 7.49 for
-            G1), so that the paper's 5 N is the same 11.5 % of the body weight on every robot. False: newtons
-            as given.
+            G1, 20.3 for Talos), so that the paper's 5 N is the same 11.5 % of the body weight on every robot.
+            False: newtons as given.
     """
 
     force: tuple[float, float, float] = (5.0, 0.0, 0.0)
@@ -87,7 +87,7 @@ class ScenarioConfig:
     Attributes:
         scenario: one of :data:`SCENARIOS`.
         controller: ``"standard"``, ``"com"`` or ``"proposed"``.
-        robot: robot name (``"bruce"``, or ``"g1"`` whose scene is built from its URDF).
+        robot: robot name (``"bruce"``, or ``"g1"`` and ``"talos"`` whose scenes are built from their URDFs).
         duration: simulated time [s].
         seed: terrain seed.
         command: ``(vx, vy, yaw_rate)`` [m/s, m/s, rad/s] (paper experiments: 0.2 m/s).
