@@ -14,7 +14,8 @@ fell on its sensors"), or a truth run with a change of the push:
 * hybrids ``H_pos`` (``H_posz``, ``H_posxy``), ``H_vel``, ``H_ori`` (``H_quat``: orientation, ``H_rate``: base
   angular rate), ``H_joint`` (``H_jvel``: joint rates only): the controller gets simulator truth for that part of
   the state and the estimate for the rest;
-* ``truth``, ``F=N`` (swing push of N newton), ``T=N`` (torso push of -N newton), ``onset=S``.
+* ``truth``, ``F=N`` (swing push of N newton), ``T=N`` (torso push of -N newton), ``onset=S``;
+* ``board=S`` (the board layout's seed) and ``height=H`` (one board height [m]) for ``terrain`` and ``complex``.
 
 Usage::
 
@@ -138,6 +139,10 @@ def _config(kind: str, controller: str, seed: int, variant: str):
             cfg = with_push(cfg, force=(-float(val), 0.0, 0.0))
         elif name == "onset":
             cfg = with_push(cfg, start=float(val))
+        elif name == "board":  # the board layout's seed (terrain, complex)
+            cfg = dataclasses.replace(cfg, seed=int(val))
+        elif name == "height":  # one board height [m] (terrain, complex)
+            cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, heights=(float(val),)))
         elif name.startswith("H_"):
             hybrid.add(name[2:])
         else:
