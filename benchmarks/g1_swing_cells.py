@@ -4,6 +4,7 @@ Usage::
 
     PYTHONPATH=src python benchmarks/g1_swing_cells.py MODES ["OVERRIDES|..."] [--robot g1]
         [--post "OVERRIDES|..."] [--delays 0,0.05,0.1] [--force 10] [--dir 0] [--duration 5] [--log DIR]
+        [--counterfactual] [--oracle true|cut]
 
 ``MODES`` is a comma list of controller modes. Each ``|``-separated item of ``OVERRIDES`` is applied to the BRUCE
 defaults before :func:`momentum_wbc.tuning.scaled_controller_config` scales them to the robot (as the battery's G1
@@ -16,7 +17,17 @@ swing-foot error in parentheses. ``--log`` writes ``MODE_DELAY[_TAG].npz``: the 
 observer's per-foot force estimates (``f_hat_r``, ``f_hat_l``), the swing compensation the WBC got (``sw_comp``: the
 force rows of the applied ``tau_ext_swing``, zero when none), the swing side, the drift estimate, the largest ``|tau| /
 limit`` and the joint at it, and from MuJoCo the ground's contact force on each foot (``ground_r``, ``ground_l``:
-world x, y, z [N] and the yaw moment about the foot frame's origin [N m]).
+world x, y, z [N] and the yaw moment about the foot frame's origin [N m]); and per joint (model order, nj): the
+observer's ``F_hat`` and the part eq 17's point force leaves (``F_residual``), the applied push as a joint torque at the
+push point (``tau_push_j = J_j^T f_push``, the sole centroid, CoM coordinates: what ``F_hat`` should be), the joint part
+of the ``tau_ext_swing`` the WBC got (``tau_sw_j``, after the hold), ``tau_ff``, the right foot's roll, pitch, yaw
+(``foot_rpy_r`` [rad], pitch > 0 toe-down) and eq 33's row correction (``eq33_rows``).
+
+Diagnostics (with ``--log``; not controller options): ``--counterfactual`` solves each compensated tick's QP once more
+without eq 33 and logs ``tau_ff_eq33``, the feed-forward torque eq 33 adds per joint; ``--oracle true`` gives eq 33 the
+applied push (``J^T f_push`` while the right foot swings: no observer lag, but also no ground force at a scuffing
+foot), ``--oracle cut`` the observer's estimate zeroed from the tick the push is released. Both replace the value after
+``swing_contact_hold``.
 """
 
 from __future__ import annotations
@@ -63,6 +74,10 @@ def _install_plant_recorder() -> None:
     base = sc.MujocoPlant
 
     class RecordingPlant(base):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            _PLANT[:] = [self]
+
         def step(self, tau, n_steps=1):
             super().step(tau, n_steps)
             m, d = self.model, self.data
@@ -86,13 +101,82 @@ def _install_plant_recorder() -> None:
     sc.MujocoPlant = RecordingPlant
 
 
+_EXTRA: list = []
+_COUNTERFACTUAL = [False]
+#: ``--oracle``: "" (the estimate), "true" (eq 33 gets the applied push, J^T f at the sole centroid, no observer
+#: lag), "cut" (the estimate, zeroed from the tick the push is released); a diagnostic, not a controller option
+_ORACLE = [""]
+_PLANT: list = []
+
+
+def _rpy(R: np.ndarray) -> tuple[float, float, float]:
+    return (
+        float(np.arctan2(R[2, 1], R[2, 2])),
+        float(-np.arcsin(np.clip(R[2, 0], -1.0, 1.0))),
+        float(np.arctan2(R[1, 0], R[0, 0])),
+    )
+
+
 def _install_recorder() -> None:
     base = sc.BipedController
 
     class Recording(base):
+        def _wbc_solve(self, *args, **kwargs):
+            """With ``--counterfactual``: the same QP without eq 33 first, its ``tau_ff`` kept for the log."""
+            t_sw = kwargs.get("tau_ext_swing")
+            if _ORACLE[0] and t_sw is not None and _PLANT:
+                f_push = _PLANT[0].applied_force
+                if f_push.any():
+                    self._oracle_pushed = True
+                if _ORACLE[0] == "true":
+                    jac = self.robot.point_jac_c[self.robot.foot_point_index[0]].mean(axis=0)
+                    t_sw = jac.T @ f_push if self.gait.swing_side == "right" else np.zeros_like(t_sw)
+                elif getattr(self, "_oracle_pushed", False) and not f_push.any():
+                    t_sw = np.zeros_like(t_sw)
+                kwargs["tau_ext_swing"] = t_sw
+            self._tau_sw_applied = None if t_sw is None else np.array(t_sw[6:], dtype=float)
+            if _COUNTERFACTUAL[0] and kwargs.get("tau_ext_swing") is not None and kwargs.get("compensate_swing"):
+                alt = self._solve_orig(*args, **{**kwargs, "compensate_swing": False})
+                self._tau_ff_nocomp = alt.tau_ff.copy()
+            else:
+                self._tau_ff_nocomp = None
+            return self._solve_orig(*args, **kwargs)
+
         def step(self, t, q, v, contacts, command=(0.0, 0.0, 0.0)):
+            if not hasattr(self, "_solve_orig"):
+                self._solve_orig = self.wbc.solve
+                self.wbc.solve = self._wbc_solve
+                self._tau_ff_nocomp = None
+            self._tau_sw_applied = None
             out = super().step(t, q, v, contacts, command)
             tau, info = out[0], out[3]
+            robot = self.robot
+            nj = robot.nj
+            idx_r = robot.foot_point_index[0]
+            jac_r = robot.point_jac_c[idx_r].mean(axis=0)[:, 6:]  # the right sole centroid (the push point), joints
+            est0 = info["observer"].get("leg")
+            F_hat = est0.F_hat if est0 is not None else np.full(nj, np.nan)
+            resid = est0.residual if est0 is not None else np.full(nj, np.nan)
+            t_sw = self._tau_sw_applied
+            comp = np.asarray(info["wbc"].swing_compensation)
+            comp6 = np.full(6, np.nan)
+            comp6[: min(6, comp.size)] = comp[:6]
+            tff = info["wbc"].tau_ff
+            d_tff = tff - self._tau_ff_nocomp if self._tau_ff_nocomp is not None else np.full(nj, np.nan)
+            _EXTRA.append(
+                np.concatenate(
+                    [
+                        _rpy(robot.foot_rot[0]),
+                        F_hat,
+                        resid,
+                        jac_r.reshape(-1),
+                        comp6,
+                        tff,
+                        d_tff,
+                        np.full(nj, np.nan) if t_sw is None else t_sw,
+                    ]
+                )
+            )
             lim = self.limiter.tau_max
             ratio = np.abs(tau) / lim
             est = info["observer"].get("leg")
@@ -149,6 +233,7 @@ def run_cell(robot: str, mode: str, cfg: ControllerConfig, delay: float, force: 
     scfg = sc.with_push(scfg, force=(force * np.cos(th), force * np.sin(th), 0.0), start=3.0, phase_delay=delay)
     _ROWS.clear()
     _PLANT_ROWS.clear()
+    _EXTRA.clear()
     res = sc.run_scenario(scfg)
     if log_dir is not None:
         rows = np.array(_ROWS)
@@ -160,6 +245,16 @@ def run_cell(robot: str, mode: str, cfg: ControllerConfig, delay: float, force: 
         for name, n in _COLS:
             out[name] = rows[:, k : k + n] if n > 1 else rows[:, k]
             k += n
+        extra = np.array(_EXTRA)
+        nj = (extra.shape[1] - 9) // 8
+        k = 0
+        for name, n in (("foot_rpy_r", 3), ("F_hat", nj), ("F_residual", nj), ("jac_r", 3 * nj),
+                        ("eq33_rows", 6), ("tau_ff", nj), ("tau_ff_eq33", nj), ("tau_sw_j", nj)):  # fmt: skip
+            out[name] = extra[:, k : k + n]
+            k += n
+        out["jac_r"] = out["jac_r"].reshape(-1, 3, nj)
+        # the applied push as a joint torque at the push point (the sole centroid): what F_hat should be
+        out["tau_push_j"] = np.einsum("kij,ki->kj", out["jac_r"], out["push_force"])
         log_dir.mkdir(parents=True, exist_ok=True)
         name = f"{mode}_{int(round(1000 * delay))}{('_' + tag) if tag else ''}.npz"
         np.savez_compressed(log_dir / name, **out)
@@ -179,8 +274,16 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--log", default=None)
     ap.add_argument("--tag", default="", help="suffix of the log files")
+    ap.add_argument("--oracle", default="", choices=("", "true", "cut"), help="with --log: see _ORACLE")
+    ap.add_argument(
+        "--counterfactual",
+        action="store_true",
+        help="with --log: solve each compensated tick's QP once more without eq 33 (tau_ff_eq33)",
+    )
     args = ap.parse_args()
     log_dir = pathlib.Path(args.log) if args.log else None
+    _COUNTERFACTUAL[0] = args.counterfactual
+    _ORACLE[0] = args.oracle
     if log_dir is not None:
         _install_recorder()
         _install_plant_recorder()
