@@ -251,3 +251,40 @@ def test_the_edge_rule_holds_a_step_whose_only_touching_point_is_above_the_targe
     assert ctl._on_edge_above_target(toe_only) == math.isfinite(edge)
     assert not ctl._on_edge_above_target(both)
     assert not ctl._on_edge_above_target(np.zeros(robot.n_points, dtype=bool))
+
+
+def test_terrain_scaled_with_the_robot_is_the_same_layout_magnified():
+    """``TerrainConfig.scale_with_robot``: the seed's BRUCE layout times the robot's length scale (G1: 1.87);
+    off (the default) the boards are in metres as given on every robot, and BRUCE's are the same either way."""
+    from momentum_wbc.sim.battery import BatteryConfig, case_config, cases
+    from momentum_wbc.sim.scenarios import scenario_boards, scenario_defaults
+    from momentum_wbc.sim.terrain import TerrainConfig, make_boards
+    from momentum_wbc.tuning import robot_scale
+
+    base = make_boards(TerrainConfig(heights=(0.01, 0.02)), seed=3)
+    big = make_boards(TerrainConfig(heights=(0.01, 0.02)), seed=3, length_scale=2.0)
+    assert len(big) == len(base) > 0
+    for a, b in zip(base, big, strict=True):
+        assert (b.x, b.y, b.length, b.width, b.height) == pytest.approx(
+            (2 * a.x, 2 * a.y, 2 * a.length, 2 * a.width, 2 * a.height)
+        )
+        assert b.yaw == a.yaw
+    with pytest.raises(InputError):
+        make_boards(TerrainConfig(), length_scale=0.0)
+
+    lam = robot_scale(momentum_wbc.load_robot("g1")).lam
+    cfg = scenario_defaults("terrain", robot="g1", seed=3)
+    assert [b.height for b in scenario_boards(cfg)] == [b.height for b in make_boards(cfg.terrain, 3)]
+    scaled = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, scale_with_robot=True))
+    assert {round(b.height, 6) for b in scenario_boards(scaled)} == {round(0.01 * lam, 6)}
+    bruce = dataclasses.replace(scaled, robot="bruce")
+    assert [b.height for b in scenario_boards(bruce)] == pytest.approx([b.height for b in make_boards(cfg.terrain, 3)])
+
+    battery = BatteryConfig(robot="g1", groups=("terrain",), terrain_seeds=(0,), terrain_scale_with_robot=True)
+    for case in cases(battery):
+        terrain = case_config(battery, case, "proposed").terrain
+        assert terrain.scale_with_robot
+    two_cm = next(c for c in cases(battery) if c.name.startswith("terrain 2cm"))
+    assert case_config(battery, two_cm, "proposed").terrain.heights == (0.02,)
+    assert not case_config(dataclasses.replace(battery, terrain_scale_with_robot=False), two_cm,
+                           "proposed").terrain.scale_with_robot  # fmt: skip

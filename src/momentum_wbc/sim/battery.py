@@ -56,6 +56,9 @@ class BatteryConfig:
         onsets: torso-push onsets [s]; the default spreads four over one gait cycle (2 x 0.24 s).
         terrain_seeds: board-layout seeds of the terrain cases.
         terrain_duration: simulated time of a terrain case [s] (issue 13: 20).
+        terrain_scale_with_robot: the terrain cases' boards (1 cm, 2 cm, the complex test's 5/10 mm) magnified by
+            the robot's length scale (:attr:`~momentum_wbc.sim.terrain.TerrainConfig.scale_with_robot`; 1.87 on
+            G1); False: the heights in metres on every robot.
         velocity_tol: command criterion on the mean velocity [m/s] (issue 12: 0.03).
         path_tol: command criterion on the distance of the CoM from the commanded path [m] (issue 12: 0.05).
         in_place_tol: stepping-in-place criterion on the CoM's distance from its start [m] (issue 12: 0.03).
@@ -73,6 +76,7 @@ class BatteryConfig:
     onsets: tuple[float, ...] = (3.0, 3.12, 3.24, 3.36)
     terrain_seeds: tuple[int, ...] = tuple(range(10))
     terrain_duration: float = 20.0
+    terrain_scale_with_robot: bool = False
     velocity_tol: float = 0.03
     path_tol: float = 0.05
     in_place_tol: float = 0.03
@@ -188,6 +192,8 @@ def case_config(config: BatteryConfig, case: Case, controller: str, estimator: s
                             walk_start=WALK_START, **kw)  # fmt: skip
     if height is not None:
         cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain or TerrainConfig(), heights=(height,)))
+    if config.terrain_scale_with_robot and cfg.terrain is not None:
+        cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, scale_with_robot=True))
     if case.push is not None:
         cfg = with_push(cfg, **case.push)
     return cfg

@@ -193,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="board height [m] (adds boards to walk/swing-push; 0 removes the terrain)",
     )
     g.add_argument(
+        "--terrain-scaled",
+        action="store_true",
+        help="the boards (heights, sizes, layout) magnified by the robot's length scale (x1.87 on G1; "
+        "momentum_wbc.sim.terrain.TerrainConfig.scale_with_robot); default: metres as given",
+    )
+    g.add_argument(
         "--command",
         type=vector_type(3, "VX,VY,YAWRATE"),
         metavar="VX,VY,YAWRATE",
@@ -320,6 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--short", action="store_true", help="the CI version: one onset, one seed, 4-6 s runs")
     p.add_argument("--seeds", type=list_type("seeds", 0.0), metavar="N,...", help="terrain seeds (default: 0-9)")
+    p.add_argument("--terrain-scaled", action="store_true",
+                   help="terrain cases' boards magnified by the robot's length scale (x1.87 on G1)")  # fmt: skip
     p.add_argument("--estimator", choices=("truth", "kf", "both"), default="truth",
                    help="base state: truth, kf, or both side by side (default: truth)")  # fmt: skip
     p.add_argument("--noise-seeds", type=list_type("noise-seeds", 0.0), metavar="N,...",
@@ -416,6 +424,11 @@ def build_config(args: argparse.Namespace, controller: str):
             cfg = dataclasses.replace(cfg, terrain=TerrainConfig(heights=(args.terrain_height,)))
         else:
             cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, heights=(args.terrain_height,)))
+    if getattr(args, "terrain_scaled", False):
+        if cfg.terrain is None:
+            LOGGER.warning("--terrain-scaled without terrain: nothing to scale")
+        else:
+            cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, scale_with_robot=True))
     if cfg.push is not None and cfg.push.start >= cfg.duration:
         LOGGER.warning("the push starts at %.2f s, after the run ends (%.2f s): no push", cfg.push.start, cfg.duration)
     return cfg
@@ -464,12 +477,12 @@ def _maybe_video(result, out_dir: Path) -> Path | None:
         return None
     from .. import load_robot
     from .plant import MujocoPlant
-    from .terrain import make_boards
+    from .scenarios import scenario_boards
     from .video import render_states
 
     cfg = result.config
-    boards = make_boards(cfg.terrain, cfg.seed) if cfg.terrain is not None else None
-    plant = MujocoPlant(load_robot(cfg.robot), boards=boards, timestep=cfg.physics_dt)
+    robot = load_robot(cfg.robot)
+    plant = MujocoPlant(robot, boards=scenario_boards(cfg, robot), timestep=cfg.physics_dt)
     t = np.asarray(result.log["t"])
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.002
     return render_states(plant, qpos, out_dir / "video.mp4", fps=30.0, dt=dt)
@@ -680,6 +693,8 @@ def cmd_battery(args: argparse.Namespace) -> int:
                 "groups": args.groups or GROUPS}  # fmt: skip
     if args.seeds is not None:
         kw["terrain_seeds"] = tuple(int(s) for s in args.seeds)
+    if getattr(args, "terrain_scaled", False):
+        kw["terrain_scale_with_robot"] = True
     if getattr(args, "noise_seeds", None) is not None:
         kw["noise_seeds"] = tuple(int(s) for s in args.noise_seeds)
     cfg = BatteryConfig.short(**kw) if args.short else BatteryConfig(**kw)

@@ -154,6 +154,23 @@ def scenario_defaults(name: str, **overrides) -> ScenarioConfig:
     return cfg
 
 
+def scenario_boards(config: ScenarioConfig, robot=None):
+    """The boards of a run (None without terrain).
+
+    Magnified by the robot's length scale when :attr:`TerrainConfig.scale_with_robot` is set.
+
+    Args:
+        config: the run.
+        robot: the loaded robot of ``config.robot`` (None: loaded here, only when the scale is needed).
+    """
+    if config.terrain is None:
+        return None
+    scale = 1.0
+    if config.terrain.scale_with_robot:
+        scale = robot_scale(robot if robot is not None else load_robot(config.robot)).lam
+    return make_boards(config.terrain, config.seed, length_scale=scale)
+
+
 @dataclass
 class RunResult:
     """Logs (one row per control tick) and the summary of a run."""
@@ -186,7 +203,7 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     if config.estimator not in ESTIMATORS:
         raise InputError(f"estimator={config.estimator!r} but must be one of {ESTIMATORS}")
     robot = load_robot(config.robot)
-    boards = make_boards(config.terrain, config.seed) if config.terrain is not None else None
+    boards = scenario_boards(config, robot)
     plant = MujocoPlant(robot, boards=boards, timestep=config.physics_dt)
     ccfg = config.controller_config or controller_config_for(robot)
     scale = robot_scale(robot)
