@@ -50,6 +50,7 @@ def main() -> None:
     ap.add_argument("--no-push", action="store_true", help="the cell without its push")
     ap.add_argument("--last", type=float, default=3.0)
     ap.add_argument("--npz", default=None)
+    ap.add_argument("--min-drag", type=int, default=0, help="print only steps with at least this many drag ticks")
     ap.add_argument("--set", default="", help="controller overrides on the robot's config")
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
@@ -103,6 +104,8 @@ def main() -> None:
         drag = int(np.sum(cont[a:half][:, list(pts)].any(axis=1)))
         idx = roll["right" if side == 0 else "left"]
         ankle = float(log["qpos"][a:b, idx[0]][np.argmax(np.abs(log["qpos"][a:b, idx[0]]))]) if idx else float("nan")
+        if drag < args.min_drag:
+            continue
         print(f"  {t[b]:5.2f} {log['T'][b - 1]:5.3f} {t[b] - t[a]:4.2f}  {'RL'[side]:>4}  {touching:3d}  "
               f"{' '.join(f'{g:4.0f}' for g in grounds):24s}  "
               f"{100 * (foot[0] - tgt[0]):+5.1f} {100 * (foot[1] - tgt[1]):+5.1f}      "
