@@ -5,6 +5,7 @@ board-edge contact that does not end a step. docs/terrain_diagnosis.md gives the
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -288,3 +289,25 @@ def test_terrain_scaled_with_the_robot_is_the_same_layout_magnified():
     assert case_config(battery, two_cm, "proposed").terrain.heights == (0.02,)
     assert not case_config(dataclasses.replace(battery, terrain_scale_with_robot=False), two_cm,
                            "proposed").terrain.scale_with_robot  # fmt: skip
+
+
+def test_view_rebuilds_the_scaled_boards_from_config_json():
+    """``momentum-wbc view`` rebuilds a run's scene from its config.json: the scaled boards, not BRUCE's metres."""
+    import mujoco
+
+    from momentum_wbc.sim.io import run_config_record, to_jsonable
+    from momentum_wbc.sim.scenarios import scenario_boards, scenario_defaults
+    from momentum_wbc.sim.view import build_plant
+
+    cfg = scenario_defaults("terrain", robot="g1", seed=2)
+    cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, scale_with_robot=True))
+    record = json.loads(json.dumps(to_jsonable(run_config_record(cfg))))
+    plant = build_plant(record)
+    model = plant.model
+    heights = sorted(
+        2 * float(model.geom_size[g][2])
+        for g in range(model.ngeom)
+        if (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith("board_")
+    )
+    assert heights == pytest.approx(sorted(b.height for b in scenario_boards(cfg)))
+    assert heights[0] > 0.015  # 1 cm times G1's 1.87
