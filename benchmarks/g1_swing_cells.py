@@ -17,7 +17,9 @@ swing-foot error in parentheses. ``--log`` writes ``MODE_DELAY[_TAG].npz``: the 
 observer's per-foot force estimates (``f_hat_r``, ``f_hat_l``), the swing compensation the WBC got (``sw_comp``: the
 force rows of the applied ``tau_ext_swing``, zero when none), the swing side, the drift estimate, the largest ``|tau| /
 limit`` and the joint at it, and from MuJoCo the ground's contact force on each foot (``ground_r``, ``ground_l``:
-world x, y, z [N] and the yaw moment about the foot frame's origin [N m]); and per joint (model order, nj): the
+world x, y, z [N] and the yaw moment about the foot frame's origin [N m]) and the joint-limit constraint's
+generalized force per joint (``tau_limit_j``, MuJoCo's limit rows ``J^T f``, mean over the tick's physics steps,
+model order [N m]); and per joint (model order, nj): the
 observer's ``F_hat`` and the part eq 17's point force leaves (``F_residual``), the applied push as a joint torque at the
 push point (``tau_push_j = J_j^T f_push``, the sole centroid, CoM coordinates: what ``F_hat`` should be), the joint part
 of the ``tau_ext_swing`` the WBC got (``tau_sw_j``, after the hold), ``tau_ff``, the right foot's roll, pitch, yaw
@@ -96,7 +98,12 @@ def _install_plant_recorder() -> None:
                     r = con.pos - d.xpos[body]
                     out[foot, :3] += f
                     out[foot, 3] += r[0] * f[1] - r[1] * f[0]
-            _PLANT_ROWS.append(out.reshape(-1))
+            # the joint-limit rows' generalized force, J_efc^T f_efc over the limit rows only (model joint order)
+            f_lim = np.where(d.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT, d.efc_force, 0.0)
+            qfrc = np.zeros(m.nv)
+            mujoco.mj_mulJacTVec(m, d, qfrc, f_lim)
+            lim_j = qfrc[6 + self.joint_map.sim_index]
+            _PLANT_ROWS.append(np.concatenate([out.reshape(-1), lim_j]))
 
     sc.MujocoPlant = RecordingPlant
 
@@ -239,8 +246,13 @@ def run_cell(robot: str, mode: str, cfg: ControllerConfig, delay: float, force: 
         rows = np.array(_ROWS)
         out = dict(res.log)
         n_sub = max(1, int(round(cfg.dt / scfg.physics_dt)))
-        ground = np.array(_PLANT_ROWS)[n_sub - 1 :: n_sub][: len(rows)]  # the last physics step of each tick
+        plant_rows = np.array(_PLANT_ROWS)
+        ground = plant_rows[n_sub - 1 :: n_sub][: len(rows)]  # the last physics step of each tick
         out["ground_r"], out["ground_l"] = ground[:, 0:4], ground[:, 4:8]
+        # MuJoCo's joint-limit torque per joint, mean over the physics steps that follow each tick's command
+        n_t = min(len(rows), len(plant_rows) // n_sub)
+        lim = plant_rows[: n_t * n_sub, 8:].reshape(n_t, n_sub, -1).mean(axis=1)
+        out["tau_limit_j"] = np.vstack([lim, np.full((len(rows) - n_t, lim.shape[1]), np.nan)])
         k = 1
         for name, n in _COLS:
             out[name] = rows[:, k : k + n] if n > 1 else rows[:, k]

@@ -1,5 +1,7 @@
 """Weighted WBC QP (eqs 25-41) against its constraints, the full dynamics and other QP backends."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -92,9 +94,16 @@ def test_backends_agree(bruce):
             assert np.abs(x - xs[0]).max() < 1e-5 * max(1.0, np.abs(xs[0]).max())
 
 
-def _constrained_swing_acc(robot, stance, tau_j, f_ext, J_pin, rows, v):
-    """Swing-row accelerations of the true dynamics with rigid stance contacts, a torque and an external force."""
+def _constrained_swing_acc(robot, stance, tau_j, f_ext, J_pin, rows, v, locked=()):
+    """Swing-row accelerations of the true dynamics with rigid stance contacts, a torque and an external force.
+
+    ``locked``: joint indices held by a rigid stop (their acceleration zero, any reaction torque).
+    """
     Jc, dc = robot.contact_jacobian(stance, com_coordinates=False)
+    if locked:
+        J_lock = np.zeros((len(locked), robot.nv))
+        J_lock[np.arange(len(locked)), 6 + np.asarray(locked)] = 1.0
+        Jc, dc = np.vstack([Jc, J_lock]), np.concatenate([dc, np.zeros(len(locked))])
     n, k = robot.nv, Jc.shape[0]
     K = np.zeros((n + k, n + k))
     K[:n, :n] = robot.M
@@ -241,3 +250,54 @@ def test_joint_limit_task_brakes_a_joint_running_into_its_limit(bruce, jit):
     a0 = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
     a1 = wbc.solve(stance, ref, swing)
     np.testing.assert_allclose(a1.nu_dot, a0.nu_dot, atol=1e-9)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_swing_compensation_with_a_joint_at_its_stop(g1, jit):
+    """``WBCConfig.swing_compensation_locks_stops``: eq 33 with G1's swing ankle roll past its stop.
+
+    The sideways swing push of docs/results.md ("G1 sweep: the ankle-roll stop"): 15 N at the right sole's
+    centroid, the ankle roll 0.1 rad beyond its lower limit (the joint-limit task at full weight), the push
+    given as the estimate. In the true dynamics with the stop rigid, the compensated swing rows move as they do
+    without the push; eq 33 with the free model's prediction instead makes the hips cancel the predicted roll of
+    the foot (the QP holds the roll), several times the push's torque on the hip roll.
+    """
+    from momentum_wbc.tuning import controller_config_for
+
+    base = controller_config_for(g1).wbc  # G1's scaled config: joint_limit_margin 0.15 rad, six swing rows
+    k = g1.joint_names.index("right_ankle_roll_joint")
+    q = g1.stand_configuration()
+    q[7 + k] = g1.q_lower[k] - 0.1
+    v = np.zeros(g1.nv)
+    g1.update(q, v)
+    stance = g1.point_foot == 1
+    idx = g1.foot_point_index[0]
+    J_c = g1.point_jac_c[idx].mean(axis=0)
+    J_pin = g1.point_jac[idx].mean(axis=0)
+    pr = g1.point_pos.copy()
+    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
+    ref = CoMReference(pos=g1.com.copy())
+    f_sw = np.array([0.0, -15.0, 0.0])
+    rows = base.swing_rows
+    acc = {}
+    for lock in (True, False):
+        wbc = WeightedWBC(g1, dataclasses.replace(base, swing_compensation_locks_stops=lock), jit=jit)
+        idx_l, w, _ = wbc._joint_limit_rows()
+        assert list(idx_l) == [6 + k] and w[0] == base.w_joint_limit
+        sol0 = wbc.solve(stance, ref, swing)
+        sol = wbc.solve(stance, ref, swing, tau_ext_swing=J_c.T @ f_sw)
+        assert sol.found
+        d_tau = sol.tau_ff - sol0.tau_ff
+        a_ref = _constrained_swing_acc(g1, stance, sol0.tau_ff, np.zeros(3), J_pin, rows, v, locked=[k])
+        a_unc = _constrained_swing_acc(g1, stance, sol0.tau_ff, f_sw, J_pin, rows, v, locked=[k])
+        a_comp = _constrained_swing_acc(g1, stance, sol.tau_ff, f_sw, J_pin, rows, v, locked=[k])
+        acc[lock] = (np.linalg.norm(a_unc - a_ref), np.linalg.norm(a_comp - a_ref), d_tau)
+    push_j = (J_c.T @ f_sw)[6:]
+    hip_roll = g1.joint_names.index("right_hip_roll_joint")
+    unc, comp_locked, d_locked = acc[True]
+    _, comp_free, d_free = acc[False]
+    assert unc > 1.0
+    assert comp_locked < 0.1 * unc
+    assert comp_free > 3.0 * unc  # the free-model prediction overshoots: the foot goes against the push
+    assert abs(d_locked[hip_roll] + push_j[hip_roll]) < 0.1 * abs(push_j[hip_roll])
+    assert abs(d_free[hip_roll]) > 3.0 * abs(push_j[hip_roll])

@@ -74,6 +74,18 @@ class WBCConfig:
             into its limit is braked in time (BRUCE's swing knee reached its straight stop at 28 rad/s).
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
+        swing_compensation_locks_stops: eq 33 with the joints the joint-limit task holds at full weight (``q +
+            joint_limit_lookahead qd`` at or beyond a position limit; only with ``joint_limit_margin > 0``) as
+            constraints of the projected dynamics: ``P`` of eq 32 is the null-space projector of the stance
+            rows and those joints' rows, so the predicted effect of the swing disturbance is that of a leg
+            whose joint at its stop does not move. Not in the paper. Without it eq 33 predicts the motion of
+            the free model, the QP cannot realise the joint's share (the limit row, weight ``w_joint_limit``
+            = 1e4 against ``w_swing`` = 100, fixes its acceleration) and cancels the predicted swing-row
+            acceleration with the other joints: on G1 (ankle roll of 3.3e-4 kg m^2 at its +-0.26 rad stop under
+            a 15 N sideways sole push) the swing rows' predicted 50 m/s^2 became 48 N m on the hip roll against the
+            push's 7.7 N m and the foot went 9 cm against the push (docs/results.md, "G1 sweep: the ankle-roll
+            stop"). True (default): measured there; BRUCE's joints rarely reach full weight (its sweep unchanged).
+            Ticks with a locked joint use the NumPy build (the compiled kernel has no locked rows).
         solver: qpsolvers backend of the QP.
         qp_form: ``"full"``: eq 39 as written, accelerations and forces (28 variables for BRUCE) with the six
             dynamics rows as equalities; ``"condensed"`` (default, measured faster: docs/benchmarks.md): the
@@ -110,5 +122,6 @@ class WBCConfig:
     w_joint_limit: float = 100.0
     kp_joint_limit: float = 400.0
     kd_joint_limit: float = 40.0
+    swing_compensation_locks_stops: bool = True
     solver: str = "daqp"
     qp_form: str = "condensed"

@@ -371,14 +371,17 @@ class WeightedWBC:
         condensed = cfg.qp_form == "condensed"
         compensate_swing = compensate_swing and tau_ext_swing is not None
         limits = self._joint_limit_rows() if cfg.joint_limit_margin > 0.0 else None
-        if self._jit:
+        locked = None
+        if compensate_swing and cfg.swing_compensation_locks_stops and limits is not None:
+            locked = self._locked_joints(limits)
+        if self._jit and locked is None:
             # with joint-limit rows the kernel stops before condensing: the rows are added to P, q first
             w_des, swing_acc_des, compensation, done = self._build_compiled(
                 stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, condensed and limits is None
             )
         else:
             w_des, swing_acc_des, compensation = self._build_numpy(
-                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing
+                stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, locked
             )
             done = False
         if limits is not None:
@@ -435,8 +438,12 @@ class WeightedWBC:
             swing_compensation=compensation,
         )
 
-    def _build_numpy(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing):
-        """Fill the QP of eq 39 with NumPy (the reference path); returns ``(w_des, swing_acc_des, compensation)``."""
+    def _build_numpy(self, stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, locked=None):
+        """Fill the QP of eq 39 with NumPy (the reference path); returns ``(w_des, swing_acc_des, compensation)``.
+
+        ``locked``: generalized-velocity indices held in eq 33's projection
+        (``WBCConfig.swing_compensation_locks_stops``), or None.
+        """
         robot, cfg, qp = self.robot, self.config, self.qp
         nv, n_p, i_f = self.nv, self.n_p, self.i_f
         Jc_flat = robot.point_jac_c.reshape(3 * n_p, nv)  # (3 n_p, nv): point k's rows are 3k..3k+2
@@ -484,6 +491,10 @@ class WeightedWBC:
                 )
                 if compensate_swing:
                     J_st = robot.point_jac_c[stance].reshape(-1, nv)
+                    if locked is not None:  # a joint at its stop: a constraint of the projected dynamics
+                        J_lock = np.zeros((locked.size, nv))
+                        J_lock[np.arange(locked.size), locked] = 1.0
+                        J_st = np.vstack([J_st, J_lock])
                     compensation = self._swing_compensation(J_st, J_rows, t_sw)
                     acc_cmd = acc_cmd - compensation
                 np.subtract(acc_cmd, drift_flat.take(rows), out=bt[seg])
@@ -594,6 +605,16 @@ class WeightedWBC:
             if reduced:
                 self.reduced_qp.lb[c - nv : c - nv + 3] = 0.0
                 self.reduced_qp.ub[c - nv : c - nv + 3] = 0.0
+
+    def _locked_joints(self, limits: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray | None:
+        """The joint-limit rows at full weight (``WBCConfig.swing_compensation_locks_stops``), or None.
+
+        Full weight is ``q + joint_limit_lookahead qd`` at or beyond the position limit: the joint is at (or
+        about to hit) its stop and the QP holds its acceleration to the limit row's.
+        """
+        idx, w, _ = limits
+        full = w >= self.config.w_joint_limit
+        return idx[full] if full.any() else None
 
     def _joint_limit_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The joint-limit task (``config.joint_limit_margin``): ``(variable indices, weights, accelerations)``.
