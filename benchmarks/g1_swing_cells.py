@@ -3,17 +3,17 @@
 Usage::
 
     PYTHONPATH=src python benchmarks/g1_swing_cells.py MODES ["OVERRIDES|..."] [--robot g1]
-        [--post "OVERRIDES|..."] [--delays 0,0.05,0.1] [--force 10] [--dir 0] [--duration 5] [--log DIR]
-        [--counterfactual] [--oracle true|cut]
+        [--post "OVERRIDES|..."] [--delays 0,0.05,0.1] [--force 10] [--dir 0] [--duration 5] [--start 3.0]
+        [--log DIR] [--counterfactual] [--oracle true|cut]
 
 ``MODES`` is a comma list of controller modes. Each ``|``-separated item of ``OVERRIDES`` is applied to the BRUCE
 defaults before :func:`momentum_wbc.tuning.scaled_controller_config` scales them to the robot (as the battery's G1
 config is built; on BRUCE nothing is scaled); each item of ``--post`` is applied to the robot's config after scaling
 (``field=value;sub.field=value``, as ``walk_terrain_seeds.make_config``). The cells are the battery's
 (``momentum_wbc.sim.battery``): the right swing foot pushed ``FORCE`` BRUCE-newtons (times the weight ratio) for 0.2
-s, ``delay`` after the step start at 3.0 s, released at touchdown. One line per override set;
-each cell reports its largest
-swing-foot error in parentheses. ``--log`` writes ``MODE_DELAY[_TAG].npz``: the scenario log plus, per tick, the leg
+s, ``delay`` after the step start at 3.0 s (``--start``; the sweep: 2.5 s), released at touchdown. One line per
+override set; each cell reports its largest swing-foot error in parentheses. ``--log`` writes
+``MODE_DELAY[_TAG].npz``: the scenario log plus, per tick, the leg
 observer's per-foot force estimates (``f_hat_r``, ``f_hat_l``), the swing compensation the WBC got (``sw_comp``: the
 force rows of the applied ``tau_ext_swing``, zero when none), the swing side, the drift estimate, the largest ``|tau| /
 limit`` and the joint at it, and from MuJoCo the ground's contact force on each foot (``ground_r``, ``ground_l``:
@@ -232,12 +232,12 @@ _COLS = (
 
 
 def run_cell(robot: str, mode: str, cfg: ControllerConfig, delay: float, force: float, direction: float,
-             duration: float, log_dir: pathlib.Path | None, tag: str = "") -> dict:  # fmt: skip
+             duration: float, log_dir: pathlib.Path | None, tag: str = "", start: float = 3.0) -> dict:  # fmt: skip
     """One swing-push cell; returns the summary (and writes the log with ``log_dir``)."""
     th = np.radians(direction)
     scfg = sc.scenario_defaults("swing-push", controller=mode, robot=robot, walk_start=WALK_START,
                                 duration=duration, controller_config=cfg)  # fmt: skip
-    scfg = sc.with_push(scfg, force=(force * np.cos(th), force * np.sin(th), 0.0), start=3.0, phase_delay=delay)
+    scfg = sc.with_push(scfg, force=(force * np.cos(th), force * np.sin(th), 0.0), start=start, phase_delay=delay)
     _ROWS.clear()
     _PLANT_ROWS.clear()
     _EXTRA.clear()
@@ -284,6 +284,7 @@ def main() -> None:
     ap.add_argument("--force", type=float, default=10.0)
     ap.add_argument("--dir", type=float, default=0.0)
     ap.add_argument("--duration", type=float, default=5.0)
+    ap.add_argument("--start", type=float, default=3.0, help="earliest push onset [s] (the sweep's: 2.5)")
     ap.add_argument("--log", default=None)
     ap.add_argument("--tag", default="", help="suffix of the log files")
     ap.add_argument("--oracle", default="", choices=("", "true", "cut"), help="with --log: see _ORACLE")
@@ -306,7 +307,9 @@ def main() -> None:
             for mode in args.modes.split(","):
                 res = []
                 for delay in delays:
-                    s = run_cell(args.robot, mode, cfg, delay, args.force, args.dir, args.duration, log_dir, args.tag)
+                    s = run_cell(
+                        args.robot, mode, cfg, delay, args.force, args.dir, args.duration, log_dir, args.tag, args.start
+                    )
                     err = s["max_swing_foot_error_m"]
                     res.append(("ok" if not s["fell"] else f"falls {s['fall_time_s']:.2f}") + f" ({100 * err:.1f} cm)")
                 n_ok = sum(r.startswith("ok") for r in res)

@@ -84,8 +84,9 @@ class WBCConfig:
             acceleration with the other joints: on G1 (ankle roll of 3.3e-4 kg m^2 at its +-0.26 rad stop under
             a 15 N sideways sole push) the swing rows' predicted 50 m/s^2 became 48 N m on the hip roll against the
             push's 7.7 N m and the foot went 9 cm against the push (docs/results.md, "G1 sweep: the ankle-roll
-            stop"). True (default): measured there; BRUCE's joints rarely reach full weight (its sweep unchanged).
-            Ticks with a locked joint use the NumPy build (the compiled kernel has no locked rows).
+            stop"). True (default): G1's sweep 39 -> 56 of 60 (proposed); on BRUCE it engages in 0-2 of 2500
+            ticks per swing-push cell and its 60 swing-push cells are unchanged. Ticks with a locked joint use
+            the NumPy build (the compiled kernel has no locked rows).
         solver: qpsolvers backend of the QP.
         qp_form: ``"full"``: eq 39 as written, accelerations and forces (28 variables for BRUCE) with the six
             dynamics rows as equalities; ``"condensed"`` (default, measured faster: docs/benchmarks.md): the
