@@ -241,3 +241,81 @@ def test_joint_limit_task_brakes_a_joint_running_into_its_limit(bruce, jit):
     a0 = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
     a1 = wbc.solve(stance, ref, swing)
     np.testing.assert_allclose(a1.nu_dot, a0.nu_dot, atol=1e-9)
+
+
+def _saturating_demand(robot):
+    """Standing BRUCE on its left foot asked for 30 m/s^2 of CoM lift: the eq-40 torque exceeds the limits."""
+    robot.update(robot.stand_configuration(), np.zeros(robot.nv))
+    pr = robot.point_pos.copy()
+    return (
+        robot.point_foot == 1,
+        CoMReference(pos=robot.com.copy(), acc=np.array([0.0, 0.0, 30.0])),
+        (pr, np.zeros_like(pr), np.zeros_like(pr)),
+    )
+
+
+def _limit_ratio(robot, tau):
+    G, h = robot.coupled_torque_limits
+    return max(float((np.abs(tau) / robot.torque_limits).max()), float((G @ tau / h).max()))
+
+
+@pytest.mark.parametrize("jit", [False, True])
+@pytest.mark.parametrize("swing_compensation", ["projected", "inverse_dynamics"])
+def test_torque_limit_rows_bound_the_eq40_torque(bruce, jit, swing_compensation):
+    """``WBCConfig.torque_limit_margin``: the QP's eq-40 torque within ``(1 - margin)`` of the box and coupled limits.
+
+    With ``"inverse_dynamics"`` a swing-side estimate enters eqs 37 and 40 (the rows' ``tau_ext`` term). Without
+    the rows the same problem's torque exceeds the limits; with them eqs 37-38 still hold, and the rows are
+    eq 40 exactly (``G zeta - h`` recomputed from :meth:`feedforward_torque`).
+    """
+    stance, ref, swing = _saturating_demand(bruce)
+    t_sw = np.zeros(bruce.nv)
+    if swing_compensation == "inverse_dynamics":
+        J = bruce.point_jac_c[bruce.foot_point_index[0][0]]
+        t_sw = J.T @ np.array([0.0, 0.0, -20.0])  # 20 N down on the right (swing) toe
+    t_ext = t_sw if swing_compensation == "inverse_dynamics" else np.zeros(bruce.nv)
+    base = WBCConfig(swing_compensation=swing_compensation)
+    plain = WeightedWBC(bruce, base, jit=jit).solve(stance, ref, swing, tau_ext_swing=t_sw)
+    assert plain.found and _limit_ratio(bruce, plain.tau_ff) > 1.2
+    margin = 0.1
+    cfg = WBCConfig(swing_compensation=swing_compensation, torque_limit_margin=margin)
+    wbc = WeightedWBC(bruce, cfg, jit=jit)
+    sol = wbc.solve(stance, ref, swing, tau_ext_swing=t_sw)
+    assert sol.found and not sol.used_fallback
+    _check_solution(bruce, wbc, sol, stance, t_ext)
+    tol = 1e-6
+    assert np.all(np.abs(sol.tau_ff) <= (1 - margin) * bruce.torque_limits + tol)
+    G, h = bruce.coupled_torque_limits
+    assert np.all(G @ sol.tau_ff <= (1 - margin) * h + tol)
+    assert _limit_ratio(bruce, sol.tau_ff) == pytest.approx(1 - margin, abs=1e-6)  # the bound binds
+    G_tau, h_tau = wbc.torque_limit_rows(t_ext)
+    zeta = np.concatenate([sol.nu_dot, sol.forces.reshape(-1)])
+    s_max = (1 - margin) * bruce.torque_limits
+    expected = np.concatenate([sol.tau_ff - s_max, -sol.tau_ff - s_max, G @ sol.tau_ff - (1 - margin) * h])
+    np.testing.assert_allclose(G_tau @ zeta - h_tau, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_torque_limit_option_off_keeps_the_qp(bruce, jit):
+    """Off (None, the default): no extra rows. On with no row active: the same solution as off."""
+    _state(bruce, 4)
+    ref, swing = _refs(bruce, np.random.default_rng(4))
+    stance = bruce.point_foot == 1
+    off = WeightedWBC(bruce, WBCConfig(), jit=jit)
+    assert off.qp.n_in == 4 * bruce.n_points
+    a = off.solve(stance, ref, swing)
+    on = WeightedWBC(bruce, WBCConfig(torque_limit_margin=0.1), jit=jit)
+    assert on.qp.n_in == 4 * bruce.n_points + 2 * bruce.nj + bruce.coupled_torque_limits[1].size
+    b = on.solve(stance, ref, swing)
+    assert _limit_ratio(bruce, a.tau_ff) < 0.9
+    np.testing.assert_allclose(b.nu_dot, a.nu_dot, atol=1e-7)
+    np.testing.assert_allclose(b.forces, a.forces, atol=1e-7)
+    np.testing.assert_allclose(b.tau_ff, a.tau_ff, atol=1e-7)
+    # switched off after construction: the QP is rebuilt without the rows and solves as a fresh one
+    on.config.torque_limit_margin = None
+    c = on.solve(stance, ref, swing)
+    assert on.qp.n_in == 4 * bruce.n_points
+    np.testing.assert_array_equal(c.tau_ff, a.tau_ff)
+    on.config.torque_limit_margin = 1.0
+    with pytest.raises(ValueError, match="torque_limit_margin"):
+        on.solve(stance, ref, swing)

@@ -74,6 +74,16 @@ class WBCConfig:
             into its limit is braked in time (BRUCE's swing knee reached its straight stop at 28 rad/s).
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
+        torque_limit_margin: actuation limits in the QP (not in the paper, whose QP has none): the eq-40
+            feed-forward torque of the actuated joints is bounded by hard rows ``|tau_ff| <= (1 - margin) tau_max``
+            and, where the robot has coupled limits ``G tau <= h`` (BRUCE's hip differential and knee-ankle
+            linkage), ``G tau_ff <= (1 - margin) h``, with ``tau_max``, ``(G, h)`` the limits the controller's
+            :class:`~momentum_wbc.wbc.TorqueLimiter` clips to (``robot.torque_limits``,
+            ``robot.coupled_torque_limits``). The margin (a fraction in [0, 1)) leaves room for eq 41's joint PD,
+            which is added after the QP. None (default): no torque rows, the QP as before. The rows involve the
+            accelerations, which the condensed form eliminates in closed form only when they are unconstrained, so
+            with the rows the QP is solved in the ``"full"`` form whatever ``qp_form`` says
+            (:meth:`~momentum_wbc.wbc.WeightedWBC.torque_limit_rows`, docs/wbc.md).
         solver: qpsolvers backend of the QP.
         qp_form: ``"full"``: eq 39 as written, accelerations and forces (28 variables for BRUCE) with the six
             dynamics rows as equalities; ``"condensed"`` (default, measured faster: docs/benchmarks.md): the
@@ -110,5 +120,6 @@ class WBCConfig:
     w_joint_limit: float = 100.0
     kp_joint_limit: float = 400.0
     kd_joint_limit: float = 40.0
+    torque_limit_margin: float | None = None
     solver: str = "daqp"
     qp_form: str = "condensed"

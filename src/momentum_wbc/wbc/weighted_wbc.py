@@ -11,7 +11,8 @@ points always present so the QP keeps one structure; swing points are bounded to
 
 Cost: CoM wrench task (eq 27), swing-foot task with projected-dynamics compensation (eqs 28-34), soft stance
 no-slip task (eq 36) and regularisation. Constraints: the six CoM rows of the dynamics with the estimated
-external force (eq 37) and friction pyramids with normal bounds (eq 38). Output: the feed-forward torque of
+external force (eq 37) and friction pyramids with normal bounds (eq 38); optionally (not in the paper) the
+eq-40 torque within the actuator limits (``WBCConfig.torque_limit_margin``). Output: the feed-forward torque of
 eq 40; the controller adds the joint PD of eq 41.
 
 External forces enter as generalized forces in CoM coordinates, ``tau_ext = J_ext^T f_hat`` (what the
@@ -107,16 +108,12 @@ class WeightedWBC:
         self.n = self.nv + 3 * self.n_p
         self.i_f = self.nv  # first force column
         n_in = 4 * self.n_p
-        self.qp = QPSolver(self.n, n_eq=6, n_in=n_in, bounds=True, solver=cfg.solver)
-        # Friction pyramid rows (eq 38): +-fx - mu fz <= 0, +-fy - mu fz <= 0 per point; bounds carry fz limits.
+        self._n_pyramid = n_in
+        # Torque-limit rows (config.torque_limit_margin): the box limits' two sides and the coupled rows.
+        coupled = robot.coupled_torque_limits
+        self._n_torque_rows = 2 * self.nj + (0 if coupled is None else int(np.asarray(coupled[1]).size))
+        self.qp = self._full_qp(self._n_torque_rows if cfg.torque_limit_margin is not None else 0)
         G = self.qp.G
-        G[:] = 0.0
-        for k in range(self.n_p):
-            c = self.i_f + 3 * k
-            for r, (axis, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
-                G[4 * k + r, c + axis] = sign
-                G[4 * k + r, c + 2] = -cfg.mu
-        self.qp.h[:] = 0.0
         # Swing rows: (point index within the foot, axis)
         self.swing_rows = list(cfg.swing_rows)
         self.n_sw = len(self.swing_rows)
@@ -168,7 +165,7 @@ class WeightedWBC:
         # Condensed form (config.qp_form): the QP in the forces alone, same pyramids, and the recovery data.
         nf = 3 * self.n_p
         self.reduced_qp = QPSolver(nf, n_in=n_in, bounds=True, solver=cfg.solver)
-        self.reduced_qp.G[:] = G[:, self.i_f :]
+        self.reduced_qp.G[:] = G[:n_in, self.i_f :]
         self.reduced_qp.h[:] = 0.0
         self._Lx = np.zeros((self.nv, self.nv))
         self._Ls = np.zeros((6, 6))
@@ -176,6 +173,25 @@ class WeightedWBC:
         self._x0 = np.zeros(self.nv)
         self._z = np.zeros(6)
         self._Z = np.zeros((6, nf))
+
+    def _full_qp(self, n_torque_rows: int) -> QPSolver:
+        """The QP of eq 39 in the full form: the friction pyramids of eq 38 as its first ``4 n_p`` rows.
+
+        ``n_torque_rows`` more rows (zero, disabled by ``h = +inf``) are left for :meth:`torque_limit_rows`.
+        """
+        cfg = self.config
+        qp = QPSolver(self.n, n_eq=6, n_in=self._n_pyramid + n_torque_rows, bounds=True, solver=cfg.solver)
+        # Friction pyramid rows (eq 38): +-fx - mu fz <= 0, +-fy - mu fz <= 0 per point; bounds carry fz limits.
+        G = qp.G
+        G[:] = 0.0
+        for k in range(self.n_p):
+            c = self.i_f + 3 * k
+            for r, (axis, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+                G[4 * k + r, c + axis] = sign
+                G[4 * k + r, c + 2] = -cfg.mu
+        qp.h[:] = 0.0
+        qp.h[self._n_pyramid :] = np.inf
+        return qp
 
     def set_swing_rows(self, rows) -> None:
         """Track other world-frame coordinates of the swing points: ``rows`` of ``(point index in the foot, axis)``.
@@ -369,6 +385,14 @@ class WeightedWBC:
         if cfg.qp_form not in ("condensed", "full"):
             raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
         condensed = cfg.qp_form == "condensed"
+        margin = cfg.torque_limit_margin
+        if margin is not None:
+            condensed = False  # the torque rows constrain the accelerations: eq 39 in the full form
+        n_rows = 0 if margin is None else self._n_torque_rows
+        if margin is not None and not (0.0 <= float(margin) < 1.0):
+            raise InputError(f"config.torque_limit_margin={margin!r} but must be in [0, 1)")
+        if qp.n_in != self._n_pyramid + n_rows:  # the option was switched since the QP was built
+            self.qp = qp = self._full_qp(n_rows)
         compensate_swing = compensate_swing and tau_ext_swing is not None
         limits = self._joint_limit_rows() if cfg.joint_limit_margin > 0.0 else None
         if self._jit:
@@ -385,6 +409,10 @@ class WeightedWBC:
             idx, w, a = limits
             self.qp.P[idx, idx] += w
             self.qp.q[idx] -= w * a
+        if margin is not None:
+            G_tau, h_tau = self.torque_limit_rows(t_ext)
+            self.qp.G[self._n_pyramid :] = G_tau
+            self.qp.h[self._n_pyramid :] = h_tau
         if contact_mask is not None:
             self._zero_untouched(stance, contact_mask, condensed and done)
         if condensed and done:
@@ -618,6 +646,52 @@ class WeightedWBC:
         a = cfg.kp_joint_limit * (edge - q[j]) - cfg.kd_joint_limit * qd[j]
         return 6 + j, w, a
 
+    def torque_limit_rows(self, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""Eq 40's feed-forward torque within the actuator limits, as rows ``G zeta <= h`` of eq 39.
+
+        :meth:`feedforward_torque` is affine in ``zeta = [nu_dot, f]``:
+
+        .. math::
+
+            \tau_{ff} = T \zeta + t_0, \quad T = [M_{q}, \; -J_{j}^T], \quad
+            t_0 = h_{c,q} - \tau_{ext,j} + D \dot q,
+
+        with ``M_q = M_c[6:]`` (its first six columns zero with ``config.decoupled_dynamics``, as in eq 40),
+        ``J_j`` the joint columns of the stacked contact-point Jacobians (CoM coordinates) and ``tau_ext`` the
+        external generalized force of eqs 37 and 40. With ``s = 1 - config.torque_limit_margin``, the box
+        ``|tau_ff| <= s tau_max`` gives ``T zeta <= s tau_max - t_0`` and ``-T zeta <= s tau_max + t_0``, and the
+        coupled limits ``G_c tau <= h_c`` give ``G_c T zeta <= s h_c - G_c t_0``.
+
+        Args:
+            tau_ext: the external generalized force that enters eq 40 (nv), CoM coordinates.
+
+        Returns:
+            ``(G, h)``: ``(2 n_j + n_c) x n`` and ``2 n_j + n_c``, the box rows (upper, lower) then the coupled
+            rows.
+
+        Raises:
+            InputError: ``config.torque_limit_margin`` is not in [0, 1).
+        """
+        robot, nv, nj = self.robot, self.nv, self.nj
+        margin = self.config.torque_limit_margin
+        if margin is None or not (0.0 <= float(margin) < 1.0):
+            raise InputError(f"config.torque_limit_margin={margin!r} but must be in [0, 1)")
+        s = 1.0 - float(margin)
+        T = np.empty((nj, self.n))
+        T[:, :nv] = robot.M_c[6:]
+        if self.config.decoupled_dynamics:
+            T[:, :6] = 0.0
+        T[:, nv:] = -robot.point_jac_c[:, :, 6:].reshape(-1, nj).T
+        t0 = robot.h_c[6:] - tau_ext[6:] + robot.damping * robot.v[6:]
+        tau_max = s * np.asarray(robot.torque_limits, dtype=float)
+        G_rows, h_rows = [T, -T], [tau_max - t0, tau_max + t0]
+        coupled = robot.coupled_torque_limits
+        if coupled is not None:
+            Gc, hc = (np.asarray(a, dtype=float) for a in coupled)
+            G_rows.append(Gc @ T)
+            h_rows.append(s * hc - Gc @ t0)
+        return np.vstack(G_rows), np.concatenate(h_rows)
+
     def _solve_condensed(self, condensed: bool = False) -> QPResult:
         """Solve the filled QP in its condensed form (``config.qp_form``, :func:`~momentum_wbc.wbc._kernels.condense`).
 
@@ -698,7 +772,7 @@ class WeightedWBC:
         return self.robot.gravity[6:].copy()
 
     def __repr__(self) -> str:
-        return f"WeightedWBC(n={self.n}, n_eq=6, n_in={4 * self.n_p}, solver={self.config.solver!r})"
+        return f"WeightedWBC(n={self.n}, n_eq=6, n_in={self.qp.n_in}, solver={self.config.solver!r})"
 
 
 def _vector(x, name: str, size: int) -> np.ndarray:
