@@ -410,9 +410,7 @@ class WeightedWBC:
             self.qp.P[idx, idx] += w
             self.qp.q[idx] -= w * a
         if margin is not None:
-            G_tau, h_tau = self.torque_limit_rows(t_ext)
-            self.qp.G[self._n_pyramid :] = G_tau
-            self.qp.h[self._n_pyramid :] = h_tau
+            self.torque_limit_rows(t_ext, self.qp.G[self._n_pyramid :], self.qp.h[self._n_pyramid :])
         if contact_mask is not None:
             self._zero_untouched(stance, contact_mask, condensed and done)
         if condensed and done:
@@ -646,7 +644,9 @@ class WeightedWBC:
         a = cfg.kp_joint_limit * (edge - q[j]) - cfg.kd_joint_limit * qd[j]
         return 6 + j, w, a
 
-    def torque_limit_rows(self, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def torque_limit_rows(
+        self, tau_ext: np.ndarray, G: np.ndarray | None = None, h: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         r"""Eq 40's feed-forward torque within the actuator limits, as rows ``G zeta <= h`` of eq 39.
 
         :meth:`feedforward_torque` is affine in ``zeta = [nu_dot, f]``:
@@ -664,6 +664,8 @@ class WeightedWBC:
 
         Args:
             tau_ext: the external generalized force that enters eq 40 (nv), CoM coordinates.
+            G: the ``(2 n_j + n_c) x n`` array to fill in place (the QP's rows), or None for a new one.
+            h: the ``2 n_j + n_c`` array to fill in place, or None for a new one.
 
         Returns:
             ``(G, h)``: ``(2 n_j + n_c) x n`` and ``2 n_j + n_c``, the box rows (upper, lower) then the coupled
@@ -677,20 +679,24 @@ class WeightedWBC:
         if margin is None or not (0.0 <= float(margin) < 1.0):
             raise InputError(f"config.torque_limit_margin={margin!r} but must be in [0, 1)")
         s = 1.0 - float(margin)
-        T = np.empty((nj, self.n))
+        if G is None or h is None:
+            G, h = np.empty((self._n_torque_rows, self.n)), np.empty(self._n_torque_rows)
+        T, h_up = G[:nj], h[:nj]
         T[:, :nv] = robot.M_c[6:]
         if self.config.decoupled_dynamics:
             T[:, :6] = 0.0
-        T[:, nv:] = -robot.point_jac_c[:, :, 6:].reshape(-1, nj).T
+        np.negative(robot.point_jac_c[:, :, 6:].reshape(-1, nj).T, out=T[:, nv:])
+        np.negative(T, out=G[nj : 2 * nj])
         t0 = robot.h_c[6:] - tau_ext[6:] + robot.damping * robot.v[6:]
         tau_max = s * np.asarray(robot.torque_limits, dtype=float)
-        G_rows, h_rows = [T, -T], [tau_max - t0, tau_max + t0]
+        np.subtract(tau_max, t0, out=h_up)
+        np.add(tau_max, t0, out=h[nj : 2 * nj])
         coupled = robot.coupled_torque_limits
         if coupled is not None:
-            Gc, hc = (np.asarray(a, dtype=float) for a in coupled)
-            G_rows.append(Gc @ T)
-            h_rows.append(s * hc - Gc @ t0)
-        return np.vstack(G_rows), np.concatenate(h_rows)
+            Gc, hc = coupled
+            np.matmul(Gc, T, out=G[2 * nj :])
+            h[2 * nj :] = s * hc - Gc @ t0
+        return G, h
 
     def _solve_condensed(self, condensed: bool = False) -> QPResult:
         """Solve the filled QP in its condensed form (``config.qp_form``, :func:`~momentum_wbc.wbc._kernels.condense`).
