@@ -103,9 +103,11 @@ def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     base = ControllerConfig()
     # eq 22's nominal DCM offset w / (1 + sigma): proportional to the stance width at equal omega T
     assert cfg.start_shift_offset == pytest.approx(base.start_shift_offset * s.stance_width / base.planner.stance_width)
-    # the only difference from the generic scaling
+    # the only differences from the generic scaling: the offset and the torque limits in the QP
     generic = scaled_controller_config(talos)
-    assert repr(cfg) == repr(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset))
+    assert cfg.wbc.torque_limit_margin == 0.1 and generic.wbc.torque_limit_margin is None
+    wbc = dataclasses.replace(generic.wbc, torque_limit_margin=cfg.wbc.torque_limit_margin)
+    assert repr(cfg) == repr(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))
     # G1 keeps the lam-scaled offset it was measured with
     assert controller_config_for(g1).start_shift_offset == pytest.approx(base.start_shift_offset * robot_scale(g1).lam)
 

@@ -236,17 +236,26 @@ def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerCo
 
 
 def _talos(robot) -> ControllerConfig:
-    """TALOS: BRUCE's settings scaled by the model, the weight shift's offset by the stance width.
+    """TALOS: BRUCE's settings scaled by the model; the weight shift by the stance width; torque limits in the QP.
 
-    Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift`.
+    Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift` and
+    ``wbc.torque_limit_margin = 0.1`` (the eq-40 torque within 0.9 of the URDF efforts as QP rows).
 
     Talos stands with its feet 0.17 m apart, 0.19 of its CoM height (BRUCE 0.38, G1 0.34). Scaled by ``lam`` the
     shift's target (0.073 m inside the stance foot's centre) lay 1.2 cm from the middle of the feet, the DCM was
     still at the middle at lift-off, the first step landed 0.305 m from the stance foot (nominal 0.17 m), the
     whole gait stood 13.5 cm to the side and stepping in place (proposed) fell at 5.66 s on a step that came back
     too narrow (measured). With the width-scaled 0.038 m it steps in place for 20 s in all three modes.
+
+    Talos's pushes saturate its hips (the stance hip pitch at its 160 N m for 0.1 s in a backward swing-push cell):
+    with the limits in the QP, ``battery --robot talos --short --groups command,torso,swing``, passed for standard /
+    com / proposed, goes from commands 1 / 2 / 1 of 9, torso 1 / 1 / 1 of 4, swing 4 / 4 / 0 of 4 to 1 / 2 / 1,
+    2 / 3 / 2 and 4 / 4 / 4 (docs/robots.md). On G1 the same option changed no cell but one (standard's swing
+    cells 4 -> 3 of 4) and on BRUCE none of proposed's (docs/wbc.md), so they keep it off (it costs about 1.5
+    times the WBC solve).
     """
-    return width_scaled_start_shift(robot, scaled_controller_config(robot))
+    cfg = width_scaled_start_shift(robot, scaled_controller_config(robot))
+    return dataclasses.replace(cfg, wbc=dataclasses.replace(cfg.wbc, torque_limit_margin=0.1))
 
 
 #: the controller configuration factory of each registered robot (a robot not listed gets
