@@ -26,7 +26,8 @@ anti-damping of 850 1/s, and the swing foot tips over within 0.1 s (measured).
 The swing-foot task gains (eq 28) are kept at BRUCE's values rather than scaled by ``1 / tau^2``, ``1 / tau``:
 measured on G1 stepping in place (standard mode), the scaled gains (53.5 1/s^2, 18.3 1/s) let the heavier
 swing leg lag its reference and the robot fell after 6 steps (1.97 s), BRUCE's (100, 25) walked the 4 s and 8 s
-runs.
+runs. (That was measured at the paper's swing gains; the controller's defaults are now 400 1/s^2 and 40 1/s,
+``ControllerConfig.wbc``, and G1 keeps those unscaled too.)
 
 Touchdown: a foot with four or more sole corners ends the swing when three of them touch (three points fix
 the sole's plane), not at the first corner as BRUCE's toe-or-heel rule. Measured on G1 (proposed, stepping in
