@@ -1,4 +1,4 @@
-"""Any scenario of ``momentum_wbc.sim.scenarios`` over seeds, with ``ControllerConfig`` overrides: A/B checks.
+"""BRUCE in any scenario of ``momentum_wbc.sim.scenarios`` over seeds, with ``ControllerConfig`` overrides: A/B checks.
 
 Usage::
 
@@ -9,7 +9,8 @@ layout's seed); each ``|``-separated item of the last argument is one override s
 as ``walk_terrain_seeds.make_config``; an empty item is the default config). One line per override set: walked
 of the seeds and each run's fall time. Example (docs/results.md, sixth session)::
 
-    PYTHONPATH=src python benchmarks/scenario_seeds.py complex proposed 1,10,11 "|wbc.swing_compensation_locks_stops=False"
+    PYTHONPATH=src python benchmarks/scenario_seeds.py complex proposed 1,10,11 \
+        "|wbc.swing_compensation_locks_stops=False"
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ def main() -> None:
             s = r.summary
             results.append("ok" if not s["fell"] else f"{s['fall_time_s']:.2f}")
         walked = sum(x == "ok" for x in results)
-        LOGGER.warning("%s %-45s %-8s %d/%d  %s", a.scenario, ov or "default", a.mode, walked, len(seeds), " ".join(results))
+        line = " ".join(results)
+        LOGGER.warning("%s %-45s %-8s %d/%d  %s", a.scenario, ov or "default", a.mode, walked, len(seeds), line)
 
 
 if __name__ == "__main__":
