@@ -103,3 +103,35 @@ def free_fall_check(robot, mj_model, seed=1, tau_scale=1.0):
     a_mj = qacc.copy()
     a_mj[:3] = R.T @ qacc[:3] - np.cross(v[3:6], v[:3])
     return np.abs(a_mj - a_pin).max() / np.abs(a_pin).max()
+
+
+def scene_motor_limits(robot, m, n_leg_joints=12) -> dict:
+    """Checks a URDF-built scene's physics rate, motors, colliding geoms and moving joints; the limits by joint.
+
+    1 kHz, one motor per controlled joint with the controller's torque limits as its control range, only the
+    contact spheres and the floor collide, and only the free joint and the leg joints move (the rest welded).
+    """
+    assert abs(m.opt.timestep - 0.001) <= 1e-9, m.opt.timestep
+    assert m.nu == robot.nj == n_leg_joints
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]) for a in range(m.nu)]
+    limits = dict(zip(robot.joint_names, robot.torque_limits, strict=True))
+    for a, name in enumerate(names):
+        np.testing.assert_allclose(m.actuator_ctrlrange[a], [-limits[name], limits[name]])
+    colliding = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom) if m.geom_contype[g]}
+    assert colliding == set(robot.point_names) | {"floor"}
+    assert m.njnt == 1 + n_leg_joints
+    return limits
+
+
+def stand_held_by_pd(plant, robot, kp, kd, steps=300):
+    """The plant reset to the stand configuration and held there by a joint PD for ``steps`` physics steps.
+
+    Returns ``(touch sensor readings, final configuration, stand configuration)``.
+    """
+    q0 = robot.stand_configuration()
+    plant.reset(q0)
+    for _ in range(steps):
+        q, v = plant.state()
+        plant.step(np.clip(kp * (q0[7:] - q[7:]) - kd * v[6:], -robot.torque_limits, robot.torque_limits))
+    q, _ = plant.state()
+    return plant.data.sensordata[plant.touch_adr], q, q0

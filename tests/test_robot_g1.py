@@ -7,10 +7,9 @@ its contact sites at the config's contact points. As tests/test_bruce_model.py d
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
-from crosscheck import compare
+from crosscheck import compare, scene_motor_limits, stand_held_by_pd
 
 from momentum_wbc.sim.plant import MujocoPlant
 from momentum_wbc.sim.urdf_import import CONTACT_SPHERE_RADIUS, mujoco_spec_from_config
@@ -45,33 +44,17 @@ def test_g1_scene_mass_and_com_at_stand(g1, g1_scene):
 
 
 def test_g1_scene_actuators_rate_and_collisions(g1, g1_scene):
-    m = g1_scene
-    assert m.opt.timestep == pytest.approx(0.001)
-    assert m.nu == g1.nj == 12
-    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]) for a in range(m.nu)]
-    limits = dict(zip(g1.joint_names, g1.torque_limits, strict=True))
-    for a, name in enumerate(names):
-        np.testing.assert_allclose(m.actuator_ctrlrange[a], [-limits[name], limits[name]])
+    # 1 kHz, the URDF efforts as motor ranges, only the sole spheres collide, waist and arms welded
+    limits = scene_motor_limits(g1, g1_scene)
     assert limits["left_knee_joint"] == 139.0 and limits["left_ankle_roll_joint"] == 35.0  # URDF efforts
-    colliding = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom) if m.geom_contype[g]}
-    assert colliding == set(g1.point_names) | {"floor"}
-    # only leg joints move: waist and arms are welded
-    assert m.njnt == 1 + 12
 
 
 def test_g1_stand_pose_rests_on_all_corners(g1):
     """Held by a stiff joint PD at the stand configuration, the soles stay level on the floor: all eight touch
     sensors carry weight and together the robot's weight."""
-    plant = MujocoPlant(g1)
-    q0 = g1.stand_configuration()
-    plant.reset(q0)
-    for _ in range(300):
-        q, v = plant.state()
-        plant.step(np.clip(800.0 * (q0[7:] - q[7:]) - 20.0 * v[6:], -g1.torque_limits, g1.torque_limits))
-    touch = plant.data.sensordata[plant.touch_adr]
+    touch, q, q0 = stand_held_by_pd(MujocoPlant(g1), g1, 800.0, 20.0)
     assert np.all(touch > 5.0), touch
     assert touch.sum() == pytest.approx(g1.mass * 9.81, rel=0.02)
-    q, _ = plant.state()
     assert abs(q[2] - q0[2]) < 0.01
 
 

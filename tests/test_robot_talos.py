@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 
-import mujoco
 import numpy as np
 import pytest
-from crosscheck import compare
+from crosscheck import compare, scene_motor_limits, stand_held_by_pd
 
 from momentum_wbc.sim.plant import MujocoPlant
 from momentum_wbc.sim.urdf_import import CONTACT_SPHERE_RADIUS, mujoco_spec_from_config
@@ -56,18 +55,10 @@ def test_talos_scene_mass_and_com_at_stand(talos, talos_scene):
 
 def test_talos_scene_actuators_rate_and_collisions(talos, talos_scene):
     m = talos_scene
-    assert m.opt.timestep == pytest.approx(0.001)
-    assert m.nu == talos.nj == 12
-    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.actuator_trnid[a, 0]) for a in range(m.nu)]
-    limits = dict(zip(talos.joint_names, talos.torque_limits, strict=True))
-    for a, name in enumerate(names):
-        np.testing.assert_allclose(m.actuator_ctrlrange[a], [-limits[name], limits[name]])
+    # 1 kHz, the URDF efforts as motor ranges, only the sole spheres collide, torso, arms, grippers, head welded
+    limits = scene_motor_limits(talos, m)
     # the URDF efforts: hip yaw and ankle roll 100, hip roll/pitch and ankle pitch 160, knee 300 N m
     assert [limits[f"leg_left_{k}_joint"] for k in range(1, 7)] == [100.0, 160.0, 160.0, 300.0, 160.0, 100.0]
-    colliding = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom) if m.geom_contype[g]}
-    assert colliding == set(talos.point_names) | {"floor"}
-    # only leg joints move: torso, arms, grippers and head are welded
-    assert m.njnt == 1 + 12
     np.testing.assert_allclose(m.dof_armature[6:], 0.0)  # the URDF has none, nor does the config
 
 
@@ -75,16 +66,9 @@ def test_talos_stand_pose_rests_on_all_corners(talos):
     """Held by a stiff joint PD at the stand configuration, the soles stay level on the floor: all eight touch
     sensors carry weight and together the robot's weight. G1's test gains (800 N m/rad, 20 N m s/rad) times
     Talos's ``mu lam`` over G1's (about 3.4): with G1's own the 90 kg robot sags 0.12 rad onto its heels."""
-    plant = MujocoPlant(talos)
-    q0 = talos.stand_configuration()
-    plant.reset(q0)
-    for _ in range(300):
-        q, v = plant.state()
-        plant.step(np.clip(3000.0 * (q0[7:] - q[7:]) - 60.0 * v[6:], -talos.torque_limits, talos.torque_limits))
-    touch = plant.data.sensordata[plant.touch_adr]
+    touch, q, q0 = stand_held_by_pd(MujocoPlant(talos), talos, 3000.0, 60.0)
     assert np.all(touch > 5.0), touch
     assert touch.sum() == pytest.approx(talos.mass * 9.81, rel=0.02)
-    q, _ = plant.state()
     assert abs(q[2] - q0[2]) < 0.01
 
 

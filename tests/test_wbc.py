@@ -116,6 +116,25 @@ def _constrained_swing_acc(robot, stance, tau_j, f_ext, J_pin, rows, v, locked=(
     return np.array([robot.point_jac_c[idx[p]][ax] @ nu_dot + robot.point_drift_c[idx[p]][ax] for p, ax in rows])
 
 
+def _right_foot_swinging(robot):
+    """Left stance, the right foot swinging where it is: ``(stance, J_c, J_pin, swing, ref)`` of the updated robot.
+
+    ``J_c`` / ``J_pin``: the right foot's mean point Jacobian in CoM / Pinocchio coordinates; ``swing`` the
+    swing reference at the present points at rest; ``ref`` the CoM held where it is.
+    """
+    stance = robot.point_foot == 1
+    idx = robot.foot_point_index[0]
+    pr = robot.point_pos.copy()
+    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
+    return (
+        stance,
+        robot.point_jac_c[idx].mean(axis=0),
+        robot.point_jac[idx].mean(axis=0),
+        swing,
+        CoMReference(pos=robot.com.copy()),
+    )
+
+
 @pytest.mark.parametrize("mode", ["projected", "inverse_dynamics"])
 def test_swing_compensation_cancels_a_known_force(bruce, mode):
     """Eqs 32-33: with f_sw given as the estimate, the true swing-foot acceleration is what it is without f_sw."""
@@ -124,13 +143,7 @@ def test_swing_compensation_cancels_a_known_force(bruce, mode):
     q[7 + bruce.joint_index("knee_pitch_r")] -= 0.5
     v = np.random.default_rng(0).normal(scale=0.2, size=bruce.nv)
     bruce.update(q, v)
-    stance = bruce.point_foot == 1
-    idx = bruce.foot_point_index[0]
-    J_c = bruce.point_jac_c[idx].mean(axis=0)
-    J_pin = bruce.point_jac[idx].mean(axis=0)
-    pr = bruce.point_pos.copy()
-    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
-    ref = CoMReference(pos=bruce.com.copy())
+    stance, J_c, J_pin, swing, ref = _right_foot_swinging(bruce)
     f_sw = np.array([5.0, -2.0, 3.0])
     rows = WBCConfig().swing_rows
     sol0 = WeightedWBC(bruce).solve(stance, ref, swing)
@@ -270,13 +283,7 @@ def test_swing_compensation_with_a_joint_at_its_stop(g1, jit):
     q[7 + k] = g1.q_lower[k] - 0.1
     v = np.zeros(g1.nv)
     g1.update(q, v)
-    stance = g1.point_foot == 1
-    idx = g1.foot_point_index[0]
-    J_c = g1.point_jac_c[idx].mean(axis=0)
-    J_pin = g1.point_jac[idx].mean(axis=0)
-    pr = g1.point_pos.copy()
-    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
-    ref = CoMReference(pos=g1.com.copy())
+    stance, J_c, J_pin, swing, ref = _right_foot_swinging(g1)
     f_sw = np.array([0.0, -15.0, 0.0])
     rows = base.swing_rows
     acc = {}

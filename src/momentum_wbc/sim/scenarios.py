@@ -165,10 +165,18 @@ def scenario_boards(config: ScenarioConfig, robot=None):
     """
     if config.terrain is None:
         return None
+    return terrain_boards(config.terrain, config.seed, robot if robot is not None else config.robot)
+
+
+def terrain_boards(terrain: TerrainConfig, seed: int, robot):
+    """The boards of ``terrain`` and ``seed`` on ``robot`` (a loaded robot, or its name: loaded only if needed).
+
+    Magnified by the robot's length scale when :attr:`TerrainConfig.scale_with_robot` is set.
+    """
     scale = 1.0
-    if config.terrain.scale_with_robot:
-        scale = robot_scale(robot if robot is not None else load_robot(config.robot)).lam
-    return make_boards(config.terrain, config.seed, length_scale=scale)
+    if terrain.scale_with_robot:
+        scale = robot_scale(load_robot(robot) if isinstance(robot, str) else robot).lam
+    return make_boards(terrain, seed, length_scale=scale)
 
 
 @dataclass
@@ -482,7 +490,9 @@ __all__ = [
     "ScenarioConfig",
     "run_scenario",
     "has_fallen",
+    "scenario_boards",
     "scenario_defaults",
     "summarize",
+    "terrain_boards",
     "with_push",
 ]

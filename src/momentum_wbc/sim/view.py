@@ -104,17 +104,16 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict, dict, dict[str, np.ndarr
 def build_plant(config: dict):
     """The run's :class:`~momentum_wbc.sim.plant.MujocoPlant`: its robot and its boards."""
     from .. import load_robot
-    from ..tuning import robot_scale
     from .plant import MujocoPlant
-    from .terrain import TerrainConfig, make_boards
+    from .scenarios import terrain_boards
+    from .terrain import TerrainConfig
 
     robot = load_robot(config["robot"])
     terrain = config.get("terrain")
     boards = None
     if terrain:
         tcfg = TerrainConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in terrain.items()})
-        scale = robot_scale(robot).lam if tcfg.scale_with_robot else 1.0
-        boards = make_boards(tcfg, int(config.get("seed", 0)), length_scale=scale)
+        boards = terrain_boards(tcfg, int(config.get("seed", 0)), robot)
     return MujocoPlant(robot, boards=boards, timestep=float(config.get("physics_dt", 0.001)))
 
 
