@@ -52,14 +52,18 @@ def _contact_cop_x(plant) -> tuple[float, float]:
 # ------------------------------------------------------------------ a force on the standing robot's torso
 @pytest.fixture(scope="module")
 def standing_torso_push():
-    """Each controller standing, written as a user's own loop; 1.5 N forward on the base from 1 s to 4 s."""
+    """Each controller standing, written as a user's own loop; 1.5 N forward on the base from 1 s to 4 s.
+
+    ``"proposed_leg"`` is mode proposed with the paper's stance source (``stance_compensation_source="leg"``)."""
     force = np.array([1.5, 0.0, 0.0])
     out = {}
-    for mode in MODES:
+    for name in (*MODES, "proposed_leg"):
+        mode = "proposed" if name == "proposed_leg" else name
+        cfg = ControllerConfig(stance_compensation_source="leg") if name == "proposed_leg" else None
         robot = momentum_wbc.load_robot("bruce")
         plant = MujocoPlant(robot)
         plant.reset(robot.stand_configuration())
-        ctl = BipedController(robot, mode=mode)
+        ctl = BipedController(robot, mode=mode, config=cfg)
         rows = []
         com_before = None
         for k in range(int(4.0 / ctl.config.dt)):
@@ -75,7 +79,7 @@ def standing_torso_push():
                 cop_x, fz = _contact_cop_x(plant)
                 rows.append((robot.com[0], cop_x, fz, plant.push_point_world()[2]))
         rows = np.array(rows)
-        out[mode] = {
+        out[name] = {
             "offset": float(rows[:, 0].mean() - com_before[0]),
             "cop_minus_com": float(np.mean(rows[:, 1] - rows[:, 0])),
             "fz": float(rows[:, 2].mean()),
@@ -118,10 +122,19 @@ def test_com_observer_cancels_a_torso_force(standing_torso_push):
 def test_leg_observer_does_not_see_a_torso_force_in_double_support(standing_torso_push):
     """The paper's leg observer models disturbances at the feet (eq 17). A force on the base that both
     contacts balance changes nothing in the legs' joint rows once the standing PD has absorbed it, so
-    ``proposed`` yields like ``standard`` (measured 20.5 mm against 17.5 mm). A limitation of the method, kept
-    visible: if a later observer sees torso forces, this test is the one to change."""
-    r, std = standing_torso_push["proposed"], standing_torso_push["standard"]
+    ``proposed`` with the paper's stance source yields like ``standard`` (measured 20.5 mm against 17.5 mm). A
+    limitation of the method, kept visible: if a later observer sees torso forces, this test is the one to
+    change."""
+    r, std = standing_torso_push["proposed_leg"], standing_torso_push["standard"]
     assert 0.7 * std["offset"] < r["offset"] < 1.5 * std["offset"]
+
+
+def test_proposed_cancels_a_torso_force_with_its_default_stance_source(standing_torso_push):
+    """The default ``stance_compensation_source="com_wrench"``: proposed's CoM task compensates the CoM-wrench
+    observer's force, so it holds the torso force as mode com does (a fraction of standard's offset) where the
+    paper's stance source yields like standard (the test above)."""
+    r, std = standing_torso_push["proposed"], standing_torso_push["standard"]
+    assert abs(r["offset"]) < 0.3 * std["offset"]
 
 
 # ------------------------------------------------------------------ a force on the swing foot in the air
@@ -477,6 +490,42 @@ def test_proposed_walks_on_after_6N_forward_on_the_torso_at_any_of_four_onsets()
     assert all(survived), survived
 
 
+def _walks_after_10N_forward(config, onsets) -> list[bool]:
+    """Proposed, the loop above with 10 N forward on the torso for 0.7 s, 4.5 s: walked per onset."""
+    walked = []
+    for onset in onsets:
+        robot = momentum_wbc.load_robot("bruce")
+        ctl = BipedController(robot, mode="proposed", config=config)
+        for _ in _walk_under_6N_forward_torso_push(robot, ctl, onset, (10.0, 0.0, 0.0), 4.5):
+            if robot.com[2] < 0.3:
+                break
+        walked.append(bool(robot.com[2] > 0.3))
+    return walked
+
+
+ONSETS_10N = (2.0, 2.06, 2.12, 2.18, 2.24, 2.30)
+
+
+def test_proposed_walks_on_after_10N_forward_on_the_torso():
+    """10 N forward on the torso for 0.7 s while walking 0.2 m/s (issue 12), six onsets over a stride. The
+    planner leans into the CoM-wrench observer's force along the heading (``force_feedforward``) and the CoM
+    task compensates it (``stance_compensation_source="com_wrench"``): measured 5 of 6 onsets walk (falls at
+    2.98 s after the 2.12 s onset); with the sixth session's settings 0 of 6 (the slow test below). Near the edge
+    one run per onset is a coin (docs/walking_diagnosis.md, section 18: 8 of 12 battery onsets), so 4 of 6 are
+    asked."""
+    walked = _walks_after_10N_forward(None, ONSETS_10N)
+    assert sum(walked) >= 4, walked
+
+
+@pytest.mark.slow
+def test_10N_forward_fells_proposed_without_the_force_feedforward():
+    """The counterfactual of the test above: the sixth session's settings (no feed-forward, the paper's stance
+    source) fall at every onset (measured 0 of 6, 2.80-3.11 s)."""
+    cfg = ControllerConfig(force_feedforward=False, stance_compensation_source="leg")
+    walked = _walks_after_10N_forward(cfg, ONSETS_10N)
+    assert sum(walked) <= 1, walked
+
+
 @pytest.mark.parametrize("mode", ["standard", "proposed"])
 def test_walks_on_after_6N_backward_on_the_torso_at_any_of_four_onsets(mode):
     """6 N backward on the torso for 0.7 s from 2.0, 2.06, 2.12 and 2.18 s while walking 0.2 m/s forward (the
@@ -506,7 +555,9 @@ def test_planner_leans_into_a_known_torso_force(mode):
     robot = momentum_wbc.load_robot("bruce")
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())
-    ctl = BipedController(robot, mode=mode, config=ControllerConfig(force_feedforward=True))
+    # lateral on in both modes (proposed's default leans along the heading only): the lean is what is checked
+    cfg = ControllerConfig(force_feedforward=True, force_feedforward_lateral=True)
+    ctl = BipedController(robot, mode=mode, config=cfg)
     force = 3.0
     expected = force / (robot.mass * ctl.omega**2)
     shift, drift = [], []

@@ -297,3 +297,35 @@ def test_swing_compensation_is_held_through_a_scuff_not_the_lift_off(bruce):
     # a new step: the other foot swings, nothing is held from the previous one
     ctl.gait.swing_side = "left"
     assert tick(0.07, False, 9.0) == 9.0
+
+
+def test_the_feedforwards_leg_estimates_pass_the_com_observers_transfer_function():
+    """``force_feedforward_matched``: in mode proposed the leg observer's swing and stance forces are filtered by
+    the CoM-wrench observer's own eq-16 transfer function before the planner's force is formed from their
+    difference. The filter's step response against the continuous ``G(s)`` of ``com_observer`` (scipy), and the
+    CoM-wrench observer's own response to the same force seen through the momentum, sample for sample."""
+    from scipy import signal
+
+    from momentum_wbc.observer.transfer import transfer_function
+
+    robot = momentum_wbc.load_robot("bruce")
+    ctl = BipedController(robot, mode="proposed")
+    cfg = ctl.config
+    assert cfg.force_feedforward and cfg.force_feedforward_matched
+    f_match = ctl._ff_match
+    com = momentum_wbc.observer.MomentumObserver.from_config(cfg.com_observer, cfg.dt, 1)
+    n = 200
+    t = np.arange(1, n + 1) * cfg.dt
+    force = np.array([3.0, -2.0, 1.5, 4.0])  # swing x, y and stance x, y [N], a step at t = 0
+    f_match.update(np.zeros(4), np.zeros(4))
+    com.update(np.zeros(1), np.zeros(1))
+    matched, via_momentum = [], []
+    for k in range(1, n + 1):
+        matched.append(f_match.update(np.zeros(4), -force))
+        # the momentum of the sampled step 0, F, F, ... integrated by the trapezoid: the same input
+        via_momentum.append(com.update(np.array([force[0] * (k - 0.5) * cfg.dt]), np.zeros(1))[0])
+    matched = np.array(matched)
+    num, den = transfer_function(cfg.com_observer.resolve_gains())
+    _, y = signal.step((num, den), T=t)
+    assert np.allclose(matched / force, y[:, None], atol=0.02)  # the ZOH of one sample against the continuous
+    assert np.allclose(matched[:, 0], np.array(via_momentum), atol=1e-9)

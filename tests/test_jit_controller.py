@@ -10,18 +10,34 @@ from momentum_wbc.controller import BipedController
 pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed or MOMENTUM_WBC_JIT=0")
 
 
-@pytest.mark.parametrize("mode", ["proposed", "com"])
-def test_compiled_tick_equals_numpy_tick(mode):
+# The reference controller is an open-loop copy: it gets the plant's states but its torques are not applied. Mode
+# proposed with the seventh session's defaults (the CoM-wrench stance source, the force feed-forward and eq 33
+# together) has an internal loop that a plant which does not respond leaves open: two NumPy copies whose inputs
+# differ by 1e-14 part from about 1.0 s at x20 per 0.2 s (compensate_swing=False: no growth; the sixth session's
+# compensation: none). So that case is compared over its first 550 ticks (2.7e-8 N m there) and the long run
+# uses the sixth session's compensation, which exercises the same kernels (docs/walking_diagnosis.md, section 18).
+CASES = {
+    "proposed": ("proposed", {"force_feedforward": False, "stance_compensation_source": "leg"}, 1000, 300),
+    "proposed-default": ("proposed", {}, 550, 200),
+    "com": ("com", {}, 1000, 300),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_tick_equals_numpy_tick(case):
+    from momentum_wbc.controller import ControllerConfig
     from momentum_wbc.sim.plant import MujocoPlant
 
+    mode, overrides, ticks, min_swing = CASES[case]
     fast_robot = momentum_wbc.load_robot("bruce")
     ref_robot = momentum_wbc.load_robot("bruce", jit=False)
-    fast, ref = BipedController(fast_robot, mode=mode), BipedController(ref_robot, mode=mode, jit=False)
+    fast = BipedController(fast_robot, mode=mode, config=ControllerConfig(**overrides))
+    ref = BipedController(ref_robot, mode=mode, config=ControllerConfig(**overrides), jit=False)
     assert fast._jit and fast_robot._jit and not ref._jit and not ref_robot._jit
     plant = MujocoPlant(fast_robot)
     plant.reset(fast_robot.stand_configuration())
     worst, n_swing = 0.0, 0
-    for _ in range(1000):
+    for _ in range(ticks):
         t = plant.time
         q, v = plant.state()
         c = plant.contacts()
@@ -43,7 +59,7 @@ def test_compiled_tick_equals_numpy_tick(mode):
         n_swing += info["phase"] != 0
         plant.step(tau, 2)
     print(f"{mode}: {n_swing} swing ticks compared, max |tau difference| {worst:.2e} N m")
-    assert n_swing > 300
+    assert n_swing > min_swing
     # Rounding differences only (the condensed QP amplifies them by the conditioning of its eliminated block, and the
     # controller's internal states carry them from tick to tick). With the stiff swing task of issue #12 (kp 400,
     # W_sw 100) the tick is more sensitive: two NumPy controllers whose inputs differ by 1e-14 reach 3.6e-5 N m over

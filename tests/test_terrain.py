@@ -94,7 +94,8 @@ def test_first_order_low_pass_step_response():
 
 def test_proposed_filters_only_the_stance_side():
     robot = momentum_wbc.load_robot("bruce")
-    ctl = BipedController(robot, "proposed", ControllerConfig(stance_compensation_bandwidth=20.0), jit=False)
+    leg = ControllerConfig(stance_compensation_bandwidth=20.0, stance_compensation_source="leg")
+    ctl = BipedController(robot, "proposed", leg, jit=False)
     assert ctl._stance_filter is not None and ctl._stance_filter.alpha == pytest.approx(1 - math.exp(-0.04))
     off = BipedController(robot, "proposed", ControllerConfig(stance_compensation_bandwidth=0.0), jit=False)
     assert off._stance_filter is None

@@ -29,7 +29,7 @@ from ._jit import use_jit
 from ._validation import as_scalar, as_vector
 from .exceptions import InputError
 from .model.base import FEET
-from .observer import CoMWrenchObserver, LegMomentumObserver, LegObserverConfig, ObserverConfig
+from .observer import CoMWrenchObserver, LegMomentumObserver, LegObserverConfig, MomentumObserver, ObserverConfig
 from .observer.stance_filter import FirstOrderLowPass
 from .planner import DCMStepPlanner, GaitConfig, GaitScheduler, PlannerConfig
 from .planner.drift import DCMDriftConfig, DCMDriftEstimator
@@ -168,10 +168,15 @@ class ControllerConfig:
         compensate_swing: mode ``"proposed"`` passes the swing-leg estimate to the swing-foot task (eq 33);
             False keeps only the stance-side compensation (the other ablation).
         stance_compensation_source: mode ``"proposed"``: what the CoM task (eq 27) compensates. ``"leg"``
-            (the paper): the leg observer's stance-side estimate; ``"com_wrench"``: the CoM-wrench observer
+            (the paper): the leg observer's stance-side estimate; ``"com_wrench"`` (default since the seventh
+            session, a deliberate change from the paper, docs/design_changes.md): the CoM-wrench observer
             (``com_observer``) run alongside the leg observer, the total external wrench at the CoM, which
             holds a force that is not at one of the leg observer's points (a torso push) as it is; the swing
-            estimate of the leg observer still goes through eq 33. See docs/terrain_diagnosis.md.
+            estimate of the leg observer still goes through eq 33 and splits the planner's force
+            (``force_feedforward``). The leg observer cannot see a force on the base (under a 10 N torso push
+            its estimate stays within 1-4 N). Alone the source changes little (torso pushes at 48 onsets: 27
+            against 28 walked); with ``force_feedforward`` it is 38 against 31 (docs/walking_diagnosis.md,
+            section 18). See also docs/terrain_diagnosis.md.
         stance_compensation_bandwidth: mode ``"proposed"`` with ``stance_compensation_source="leg"``:
             first-order low-pass [rad/s] on the stance-side compensation before the CoM task
             (:mod:`momentum_wbc.observer.stance_filter`); 20 rad/s is the bandwidth of the CoM-wrench
@@ -313,18 +318,29 @@ class ControllerConfig:
             stance foot, ``f_c / (m omega^2)`` of the force ``f_c`` the CoM task compensates, clipped to the
             foot's contact-point extent less ``force_feedforward_margin`` (a line foot: along its length
             only). ``f`` is the CoM-wrench observer's force (``com_observer``): mode ``"com"`` has it; mode
-            ``"proposed"`` runs it alongside the leg observer for the planner only (the paper's leg observer
-            cannot see a force on the base: under a 10 N torso push its estimate stays within 1-4 N,
-            docs/walking_diagnosis.md), its CoM task keeps the leg observer's stance estimate. Mode
-            ``"standard"`` has no estimate and no feed-forward. The DCM-drift estimate (``drift``) then learns
-            only what ``u_f`` does not explain. A point-foot LIPM stepping within the planner's bounds and the
-            1.2 m/s swing reach survives 10 N forward for 0.7 s at 0 of 6 onsets without it and 6 of 6 with
-            it and a 3 cm CoP range (benchmarks/lipm_push_edge.py). Off by default: on BRUCE it took the torso
-            cases of the battery from 0 to 1 of 16 (com, proposed) but the swing-push grid from 52 to 48 of 60
-            (proposed): a swing-foot push ends at touchdown and the 20 rad/s estimate still leans the next
-            footholds into it (docs/walking_diagnosis.md, section 9).
+            ``"proposed"`` runs it alongside the leg observer and subtracts the leg observer's swing-foot force
+            (eq 33 compensates that one, and it ends at touchdown). Mode ``"standard"`` has no estimate and no
+            feed-forward. The DCM-drift estimate (``drift``) then learns only what ``u_f`` does not explain.
+            On by default since the seventh session (docs/walking_diagnosis.md, section 18): BRUCE walking
+            0.2 m/s under 10 N forward / backward for 0.7 s and 8 N left / right for 0.5 s, 12 onsets each
+            (48 runs), walked standard 18, com 21 -> 34, proposed 28 -> 38 (10 N forward 0 -> 8 of 12 for
+            proposed, 1 -> 7 for com); the swing-push grid proposed 60 -> 59 of 60. Before the matched filter
+            below it cost the grid 12 cells (48/60) and it was off.
         force_feedforward_margin: margin inside the foot's contact points for the CoP part ``a`` [m].
         force_feedforward_limit: bound on each heading-frame component of ``u_f`` [m] (0.15 m: 18 N on BRUCE).
+        force_feedforward_matched: mode ``"proposed"``: pass the leg observer's estimates (150 rad/s) through
+            the CoM-wrench observer's own transfer function (a :class:`MomentumObserver` of the same gains fed
+            the estimate as its disturbance) before they are subtracted from, or compared with, the CoM-wrench
+            force, so that ``u_f`` is a difference of two equally filtered forces. Unmatched, the swing
+            estimate's fast transients went straight into the footholds (``u_f`` along x swung 0 -> 5 cm
+            within 40 ms with no force along x) and the swing-push grid lost 12 cells.
+        force_feedforward_lateral: lean across the heading too. ``None`` (default): in mode ``"com"`` yes, in
+            ``"proposed"`` no, each mode's better of the two at 48 torso-push runs (com 34 with against 27
+            without; proposed 32 with against 38 without). Across a line foot the lean puts the DCM beyond the
+            stance foot's outer side under the force, and when the force ends the next swing foot is on the
+            inner side and cannot cross to catch it (measured: 8 N right, released with the DCM 5 cm outside
+            the left stance foot, the following steps at the 0.20 m width bound). Why mode ``"com"`` gains
+            from the lean anyway was not found.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
@@ -359,14 +375,16 @@ class ControllerConfig:
     path_proportional_lateral: float = 0.0
     compensate_stance: bool = True
     compensate_swing: bool = True
-    stance_compensation_source: str = "leg"
+    stance_compensation_source: str = "com_wrench"
     stance_compensation_bandwidth: float = 0.0
     stance_touchdown_hold: float = 0.04
     swing_contact_hold: float | None = None
     stance_from_switches: bool = False
-    force_feedforward: bool = False
+    force_feedforward: bool = True
     force_feedforward_margin: float = 0.01
     force_feedforward_limit: float = 0.15
+    force_feedforward_matched: bool = True
+    force_feedforward_lateral: bool | None = None
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -465,6 +483,13 @@ class BipedController:
         self._f_plan: tuple[float, float] | None = None  # the CoM-wrench observer's force (world x, y) [N]
         self._f_comp = (0.0, 0.0)  # the force the CoM task compensates (world x, y) [N]
         self._ff_k = 1.0 / (robot.mass * self.omega**2)
+        lat = cfg.force_feedforward_lateral
+        self._ff_lateral = (mode == "com") if lat is None else bool(lat)  # config.force_feedforward_lateral
+        self._ff_match = None  # config.force_feedforward_matched: the leg estimates through com_observer's filter
+        if mode == "proposed" and cfg.force_feedforward and cfg.force_feedforward_matched:
+            k = cfg.com_observer.resolve_gains(6)[:, [0, 1, 0, 1]]
+            self._ff_match = MomentumObserver(k, cfg.dt, 4, quadrature=cfg.com_observer.quadrature, jit=False)
+            self._ff_zero4 = np.zeros(4)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
@@ -906,7 +931,7 @@ class BipedController:
         ax, ay = k * (c * fc[0] + s * fc[1]), k * (-s * fc[0] + c * fc[1])
         hx, hy = self._cop_half
         ux = min(max(dx - min(max(ax, -hx), hx), -lim), lim)
-        uy = min(max(dy - min(max(ay, -hy), hy), -lim), lim)
+        uy = min(max(dy - min(max(ay, -hy), hy), -lim), lim) if self._ff_lateral else 0.0
         self.force_shift = (c * ux - s * uy, s * ux + c * uy)
         return self.force_shift
 
@@ -1082,12 +1107,23 @@ class BipedController:
         if self.config.force_feedforward and self.com_observer is not None:  # for the next tick's planner
             w = obs_info["com_wrench"] if "com_wrench" in obs_info else obs_info["planner_wrench"]
             fx, fy = float(w[0]), float(w[1])
-            if self.mode == "proposed" and tau_sw is not None:
+            sw = (float(tau_sw[0]), float(tau_sw[1])) if tau_sw is not None else (0.0, 0.0)
+            st = (float(tau_st[0]), float(tau_st[1])) if tau_st is not None else (0.0, 0.0)
+            if self._ff_match is not None:
+                # The leg observer's estimates (150 rad/s) seen through the CoM-wrench observer's own filter
+                # (a momentum observer of the same gains fed the estimate as its disturbance), so that the
+                # difference below is of two equally filtered forces: unmatched, the fast swing estimate's
+                # transients went straight into the footholds (docs/walking_diagnosis.md, section 18).
+                m = self._ff_match.update(self._ff_zero4, np.array((-sw[0], -sw[1], -st[0], -st[1])))
+                sw = (float(m[0]), float(m[1]))
+                if self.config.stance_compensation_source == "leg":  # "com_wrench": st is that filter's own output
+                    st = (float(m[2]), float(m[3]))
+            if self.mode == "proposed":
                 # The leg observer's swing-foot force is the swing task's to compensate (eq 33) and ends at
                 # touchdown: the footholds lean into the rest of the CoM-level force only.
-                fx, fy = fx - float(tau_sw[0]), fy - float(tau_sw[1])
+                fx, fy = fx - sw[0], fy - sw[1]
             self._f_plan = (fx, fy)
-            self._f_comp = (float(tau_st[0]), float(tau_st[1])) if tau_st is not None else (0.0, 0.0)
+            self._f_comp = st
 
         # --- WBC
         sol = self.wbc.solve(

@@ -192,6 +192,8 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         else base.swing_contact_hold * tau,
         start_shift_time=base.start_shift_time * tau,
         start_shift_offset=base.start_shift_offset * lam,
+        force_feedforward_margin=base.force_feedforward_margin * lam,
+        force_feedforward_limit=base.force_feedforward_limit * lam,
         start_dcm_tolerance=base.start_dcm_tolerance * lam,
         start_shift_timeout=base.start_shift_timeout * tau,
         swing_ground_margin=base.swing_ground_margin * lam,
@@ -216,9 +218,22 @@ def _bruce(robot) -> ControllerConfig:
     return ControllerConfig()
 
 
+def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
+    """``config`` with the observer use of the sixth session: no force feed-forward, the paper's stance source.
+
+    The seventh session made ``force_feedforward`` and ``stance_compensation_source="com_wrench"`` the defaults,
+    measured on BRUCE only (docs/walking_diagnosis.md, section 18); G1 and Talos keep the settings their
+    batteries were measured with until they are re-measured.
+    """
+    return dataclasses.replace(config, force_feedforward=False, stance_compensation_source="leg")
+
+
 def _g1(robot) -> ControllerConfig:
-    """Unitree G1: BRUCE's settings scaled by the model (lam 1.87, tau 1.37, mu 7.49: docs/robots.md)."""
-    return scaled_controller_config(robot)
+    """Unitree G1: BRUCE's settings scaled by the model (lam 1.87, tau 1.37, mu 7.49: docs/robots.md).
+
+    With :func:`sixth_session_compensation` (not yet measured with the seventh session's defaults).
+    """
+    return sixth_session_compensation(scaled_controller_config(robot))
 
 
 def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerConfig | None = None) -> ControllerConfig:
@@ -239,6 +254,8 @@ def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerCo
 def _talos(robot) -> ControllerConfig:
     """TALOS: BRUCE's settings scaled by the model; the weight shift by the stance width; torque limits in the QP.
 
+    With :func:`sixth_session_compensation` (not yet measured with the seventh session's defaults).
+
     Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift` and
     ``wbc.torque_limit_margin = 0.1`` (the eq-40 torque within 0.9 of the URDF efforts as QP rows).
 
@@ -255,7 +272,7 @@ def _talos(robot) -> ControllerConfig:
     cells 4 -> 3 of 4) and on BRUCE none of proposed's (docs/wbc.md), so they keep it off (it costs about 1.5
     times the WBC solve).
     """
-    cfg = width_scaled_start_shift(robot, scaled_controller_config(robot))
+    cfg = sixth_session_compensation(width_scaled_start_shift(robot, scaled_controller_config(robot)))
     return dataclasses.replace(cfg, wbc=dataclasses.replace(cfg.wbc, torque_limit_margin=0.1))
 
 
@@ -280,5 +297,6 @@ __all__ = [
     "controller_config_for",
     "robot_scale",
     "scaled_controller_config",
+    "sixth_session_compensation",
     "width_scaled_start_shift",
 ]
