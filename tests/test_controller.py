@@ -311,7 +311,7 @@ def test_the_feedforwards_leg_estimates_pass_the_com_observers_transfer_function
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode="proposed")
     cfg = ctl.config
-    assert cfg.force_feedforward and cfg.force_feedforward_matched
+    assert ctl.force_feedforward and cfg.force_feedforward_matched
     f_match = ctl._ff_match
     com = momentum_wbc.observer.MomentumObserver.from_config(cfg.com_observer, cfg.dt, 1)
     n = 200

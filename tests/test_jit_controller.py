@@ -13,7 +13,7 @@ pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed
 # The reference controller is an open-loop copy: it gets the plant's states but its torques are not applied. Mode
 # proposed with the seventh session's defaults (the CoM-wrench stance source, the force feed-forward and eq 33
 # together) has an internal loop that a plant which does not respond leaves open: two NumPy copies whose inputs
-# differ by 1e-14 part from about 1.0 s at x20 per 0.2 s (compensate_swing=False: no growth; the sixth session's
+# differ by 1e-14 part from about 0.9 s at x20 per 0.2 s (compensate_swing=False: no growth; the sixth session's
 # compensation: none). So that case is compared over its first 550 ticks (2.7e-8 N m there) and the long run
 # uses the sixth session's compensation, which exercises the same kernels (docs/walking_diagnosis.md, section 18).
 CASES = {

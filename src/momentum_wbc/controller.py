@@ -321,11 +321,14 @@ class ControllerConfig:
             ``"proposed"`` runs it alongside the leg observer and subtracts the leg observer's swing-foot force
             (eq 33 compensates that one, and it ends at touchdown). Mode ``"standard"`` has no estimate and no
             feed-forward. The DCM-drift estimate (``drift``) then learns only what ``u_f`` does not explain.
-            On by default since the seventh session (docs/walking_diagnosis.md, section 18): BRUCE walking
-            0.2 m/s under 10 N forward / backward for 0.7 s and 8 N left / right for 0.5 s, 12 onsets each
-            (48 runs), walked standard 18, com 21 -> 34, proposed 28 -> 38 (10 N forward 0 -> 8 of 12 for
-            proposed, 1 -> 7 for com); the swing-push grid proposed 60 -> 59 of 60. Before the matched filter
-            below it cost the grid 12 cells (48/60) and it was off.
+            ``None`` (default since the seventh session; docs/walking_diagnosis.md, section 18): on in mode
+            ``"proposed"``, off in ``"com"``. BRUCE walking 0.2 m/s under 10 N forward / backward for 0.7 s and
+            8 N left / right for 0.5 s, 12 onsets each (48 runs), walked standard 18, proposed 28 -> 38 (10 N
+            forward 0 -> 8 of 12), and com 21 -> 34, but com's swing-push grid fell from 48 to 35 of 60 and its
+            soak from 1 to 0 of 5 seeds: it cannot tell a swing-foot force, which ends at touchdown, from a
+            torso force, and leans into both. So the literature baseline keeps its planner as it was; proposed,
+            whose leg observer takes the swing-foot force out, keeps its grid (59/60). Before the matched filter
+            below proposed's grid lost 12 cells (48/60) and the option was off in every mode.
         force_feedforward_margin: margin inside the foot's contact points for the CoP part ``a`` [m].
         force_feedforward_limit: bound on each heading-frame component of ``u_f`` [m] (0.15 m: 18 N on BRUCE).
         force_feedforward_matched: mode ``"proposed"``: pass the leg observer's estimates (150 rad/s) through
@@ -380,7 +383,7 @@ class ControllerConfig:
     stance_touchdown_hold: float = 0.04
     swing_contact_hold: float | None = None
     stance_from_switches: bool = False
-    force_feedforward: bool = True
+    force_feedforward: bool | None = None
     force_feedforward_margin: float = 0.01
     force_feedforward_limit: float = 0.15
     force_feedforward_matched: bool = True
@@ -468,10 +471,13 @@ class BipedController:
         self._tau_sw_clean: np.ndarray | None = None  # the last swing compensation formed clear of the ground
         #: ``config.swing_contact_hold`` resolved [s] (``None``: by ``touchdown_min_points``)
         self.swing_contact_hold = resolve_swing_contact_hold(cfg)
+        ff = cfg.force_feedforward
+        #: ``config.force_feedforward`` resolved (``None``: on in mode ``"proposed"``, off in ``"com"``)
+        self.force_feedforward = (mode == "proposed") if ff is None else bool(ff)
         if mode == "proposed":
             leg_cfg = dataclasses.replace(cfg.leg_observer, observer=cfg.observer)
             self.leg_observer = LegMomentumObserver(robot, cfg.dt, leg_cfg, jit=jit)
-            if cfg.stance_compensation_source == "com_wrench" or cfg.force_feedforward:
+            if cfg.stance_compensation_source == "com_wrench" or self.force_feedforward:
                 self.com_observer = CoMWrenchObserver.for_robot(robot, cfg.dt, cfg.com_observer, jit=jit)
             if cfg.stance_compensation_source != "com_wrench" and cfg.stance_compensation_bandwidth > 0:
                 self._stance_filter = FirstOrderLowPass(cfg.stance_compensation_bandwidth, cfg.dt, robot.nv)
@@ -486,7 +492,7 @@ class BipedController:
         lat = cfg.force_feedforward_lateral
         self._ff_lateral = (mode == "com") if lat is None else bool(lat)  # config.force_feedforward_lateral
         self._ff_match = None  # config.force_feedforward_matched: the leg estimates through com_observer's filter
-        if mode == "proposed" and cfg.force_feedforward and cfg.force_feedforward_matched:
+        if mode == "proposed" and self.force_feedforward and cfg.force_feedforward_matched:
             k = cfg.com_observer.resolve_gains(6)[:, [0, 1, 0, 1]]
             self._ff_match = MomentumObserver(k, cfg.dt, 4, quadrature=cfg.com_observer.quadrature, jit=False)
             self._ff_zero4 = np.zeros(4)
@@ -1104,7 +1110,7 @@ class BipedController:
             obs_info["stance_compensation"] = tau_st[:6]
         if tau_sw is not None:  # the swing task's (eq 33) as applied (after swing_contact_hold)
             obs_info["swing_compensation"] = tau_sw[:6]
-        if self.config.force_feedforward and self.com_observer is not None:  # for the next tick's planner
+        if self.force_feedforward and self.com_observer is not None:  # for the next tick's planner
             w = obs_info["com_wrench"] if "com_wrench" in obs_info else obs_info["planner_wrench"]
             fx, fy = float(w[0]), float(w[1])
             sw = (float(tau_sw[0]), float(tau_sw[1])) if tau_sw is not None else (0.0, 0.0)

@@ -222,8 +222,10 @@ def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
     """``config`` with the observer use of the sixth session: no force feed-forward, the paper's stance source.
 
     The seventh session made ``force_feedforward`` and ``stance_compensation_source="com_wrench"`` the defaults,
-    measured on BRUCE only (docs/walking_diagnosis.md, section 18); G1 and Talos keep the settings their
-    batteries were measured with until they are re-measured.
+    on BRUCE (docs/walking_diagnosis.md, section 18). On G1 they lose cells (proposed, the battery's torso and
+    swing groups with its pushes scaled by weight: torso 4 -> 3 of 16, swing 4 -> 3 of 4; ``PYTHONPATH=src python
+    benchmarks/battery_cells.py g1 proposed "|force_feedforward=None;stance_compensation_source='com_wrench'"``),
+    so G1 keeps the settings its batteries were measured with; Talos too (not measured with them).
     """
     return dataclasses.replace(config, force_feedforward=False, stance_compensation_source="leg")
 
@@ -231,7 +233,7 @@ def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
 def _g1(robot) -> ControllerConfig:
     """Unitree G1: BRUCE's settings scaled by the model (lam 1.87, tau 1.37, mu 7.49: docs/robots.md).
 
-    With :func:`sixth_session_compensation` (not yet measured with the seventh session's defaults).
+    With :func:`sixth_session_compensation` (the seventh session's observer use loses G1 cells).
     """
     return sixth_session_compensation(scaled_controller_config(robot))
 
