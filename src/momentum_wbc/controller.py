@@ -494,7 +494,7 @@ class BipedController:
         self._ff_match = None  # config.force_feedforward_matched: the leg estimates through com_observer's filter
         if mode == "proposed" and self.force_feedforward and cfg.force_feedforward_matched:
             k = cfg.com_observer.resolve_gains(6)[:, [0, 1, 0, 1]]
-            self._ff_match = MomentumObserver(k, cfg.dt, 4, quadrature=cfg.com_observer.quadrature, jit=False)
+            self._ff_match = MomentumObserver(k, cfg.dt, 4, quadrature=cfg.com_observer.quadrature, jit=self._jit)
             self._ff_zero4 = np.zeros(4)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
