@@ -578,6 +578,39 @@ def test_planner_leans_into_a_known_torso_force(mode):
     assert abs(np.mean(drift)) < 0.4 * expected, np.mean(drift)
 
 
+def test_proposed_leans_along_the_heading_less_what_the_cop_pays():
+    """Proposed's defaults (the seventh session): a constant 6 N forward and 2 N sideways torso force while walking
+    0.2 m/s. The planner's shift ``u_f`` along the heading is ``d - a``: ``d = f / (m omega^2)`` (5.0 cm) less the
+    CoP shift ``a`` the compensated CoM task makes inside the foot, clipped to the foot's 3.25 cm (so 1.8 cm from
+    the applied force). Measured: 2.4 cm, from a CoM-wrench estimate of 6.8 N (the estimate also holds the
+    ground forces the WBC asked for and did not get). Across the heading it is zero (``force_feedforward_lateral``;
+    in the world frame below 1e-12 m while walking straight). Without the CoP part the shift would be 5 cm,
+    without the feed-forward 0."""
+    robot = momentum_wbc.load_robot("bruce")
+    plant = MujocoPlant(robot)
+    plant.reset(robot.stand_configuration())
+    ctl = BipedController(robot, mode="proposed")
+    force = np.array([6.0, 2.0, 0.0])
+    shift = []
+    for _ in range(int(4.5 / ctl.config.dt)):
+        t = plant.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        if t >= 1.5:
+            plant.set_push(plant.base_body_id, force)
+        q, v = plant.state()
+        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), (0.2, 0.0, 0.0))
+        plant.step(tau, 2)
+        if t >= 3.0:
+            shift.append(ctl.force_shift)
+    assert robot.com[2] > 0.3
+    shift = np.array(shift)
+    k = 1.0 / (robot.mass * ctl.omega**2)
+    expected = force[0] * k - min(force[0] * k, ctl._cop_half[0])  # the heading is the world x here (no turn)
+    assert 0.5 * expected < shift[:, 0].mean() < 2.0 * expected, (shift[:, 0].mean(), expected)
+    assert np.abs(shift[:, 1]).max() < 1e-3  # zero in the heading frame; 2 N across would lean 1.7 cm
+
+
 def test_stepping_in_place_stays_near_its_start_with_the_path_p_term():
     """Zero command as a step at 0.5 s (the battery's ``cmd in-place`` case, truth state), proposed mode, 4 s,
     with the gated path P term on (``path_proportional_gain=2.5``, an option, off by default):
