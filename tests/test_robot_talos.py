@@ -87,11 +87,8 @@ def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     base = ControllerConfig()
     # eq 22's nominal DCM offset w / (1 + sigma): proportional to the stance width at equal omega T
     assert cfg.start_shift_offset == pytest.approx(base.start_shift_offset * s.stance_width / base.planner.stance_width)
-    # the only differences from the generic scaling: the offset, the torque limits in the QP and the sixth
-    # session's observer use (no force feed-forward, the paper's stance source: tuning.sixth_session_compensation)
-    generic = dataclasses.replace(
-        scaled_controller_config(talos), force_feedforward=False, stance_compensation_source="leg"
-    )
+    # the only differences from the generic scaling: the offset and the torque limits in the QP
+    generic = scaled_controller_config(talos)
     assert cfg.wbc.torque_limit_margin == 0.1 and generic.wbc.torque_limit_margin is None
     wbc = dataclasses.replace(generic.wbc, torque_limit_margin=cfg.wbc.torque_limit_margin)
     assert repr(cfg) == repr(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))

@@ -225,7 +225,7 @@ def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
     on BRUCE (docs/walking_diagnosis.md, section 18). On G1 they lose cells (proposed, the battery's torso and
     swing groups with its pushes scaled by weight: torso 4 -> 3 of 16, swing 4 -> 3 of 4; ``PYTHONPATH=src python
     benchmarks/battery_cells.py g1 proposed "|force_feedforward=None;stance_compensation_source='com_wrench'"``),
-    so G1 keeps the settings its batteries were measured with; Talos too (not measured with them).
+    so G1 keeps the settings its batteries were measured with. Talos gains from them and has them (:func:`_talos`).
     """
     return dataclasses.replace(config, force_feedforward=False, stance_compensation_source="leg")
 
@@ -256,7 +256,9 @@ def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerCo
 def _talos(robot) -> ControllerConfig:
     """TALOS: BRUCE's settings scaled by the model; the weight shift by the stance width; torque limits in the QP.
 
-    With :func:`sixth_session_compensation` (not yet measured with the seventh session's defaults).
+    The seventh session's observer use (the CoM-wrench stance source, the force feed-forward) as on BRUCE: the
+    battery's torso cells (pushes scaled by weight), proposed, 5 -> 9 of 16, swing 4 -> 4 of 4
+    (``benchmarks/battery_cells.py talos proposed "|force_feedforward=False;stance_compensation_source='leg'"``).
 
     Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift` and
     ``wbc.torque_limit_margin = 0.1`` (the eq-40 torque within 0.9 of the URDF efforts as QP rows).
@@ -274,7 +276,7 @@ def _talos(robot) -> ControllerConfig:
     cells 4 -> 3 of 4) and on BRUCE none of proposed's (docs/wbc.md), so they keep it off (it costs about 1.5
     times the WBC solve).
     """
-    cfg = sixth_session_compensation(width_scaled_start_shift(robot, scaled_controller_config(robot)))
+    cfg = width_scaled_start_shift(robot, scaled_controller_config(robot))
     return dataclasses.replace(cfg, wbc=dataclasses.replace(cfg.wbc, torque_limit_margin=0.1))
 
 
