@@ -3,7 +3,7 @@
 Usage::
 
     PYTHONPATH=src python benchmarks/battery_cells.py ROBOT MODES "OVERRIDES|OVERRIDES..." [--groups torso,swing]
-        [--short] [--jobs 2]
+        [--short] [--onsets 3.0,3.12,3.24,3.36] [--jobs 2]
 
 The cells are ``momentum_wbc.sim.battery``'s (``BatteryConfig(robot=ROBOT)``, pushes scaled by weight as the
 battery scales them); each ``|``-separated item of the third argument is one override set (``field=value;
@@ -34,10 +34,14 @@ from momentum_wbc.tuning import controller_config_for
 LOGGER = logging.getLogger("battery_cells")
 
 
+def _battery(robot_name: str, short: bool, groups: tuple, onsets: tuple | None) -> BatteryConfig:
+    kw = {"robot": robot_name, "groups": groups} | ({"onsets": onsets} if onsets else {})
+    return BatteryConfig.short(**kw) if short else BatteryConfig(**kw)
+
+
 def _run(job):
-    robot_name, short, groups, name, mode, ov = job
-    bat = BatteryConfig.short(robot=robot_name, groups=groups) if short else BatteryConfig(robot=robot_name,
-                                                                                            groups=groups)  # fmt: skip
+    robot_name, short, groups, onsets, name, mode, ov = job
+    bat = _battery(robot_name, short, groups, onsets)
     case = next(c for c in cases(bat) if c.name == name)
     cfg = case_config(bat, case, mode)
     base = controller_config_for(momentum_wbc.load_robot(robot_name))
@@ -54,12 +58,14 @@ def main() -> None:
     ap.add_argument("overrides")
     ap.add_argument("--groups", default="torso,swing")
     ap.add_argument("--short", action="store_true")
+    ap.add_argument("--onsets", default="", help="push onsets [s], comma list (default: the battery's)")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
     groups = tuple(a.groups.split(","))
-    bat = BatteryConfig.short(robot=a.robot, groups=groups) if a.short else BatteryConfig(robot=a.robot, groups=groups)
+    onsets = tuple(float(x) for x in a.onsets.split(",") if x) or None
+    bat = _battery(a.robot, a.short, groups, onsets)
     names = [c.name for c in cases(bat) if c.criterion not in ("command", "in_place", "stop")]
-    jobs = [(a.robot, a.short, groups, n, m, ov) for ov in a.overrides.split("|") for m in a.modes.split(",")
+    jobs = [(a.robot, a.short, groups, onsets, n, m, ov) for ov in a.overrides.split("|") for m in a.modes.split(",")
             for n in names]  # fmt: skip
     with mp.get_context("spawn").Pool(a.jobs) as pool:
         out = pool.map(_run, jobs)
