@@ -222,10 +222,11 @@ def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
     """``config`` with the observer use of the sixth session: no force feed-forward, the paper's stance source.
 
     The seventh session made ``force_feedforward`` and ``stance_compensation_source="com_wrench"`` the defaults,
-    on BRUCE (docs/walking_diagnosis.md, section 18). On G1 they lose cells (proposed, the battery's torso and
-    swing groups with its pushes scaled by weight: torso 4 -> 3 of 16, swing 4 -> 3 of 4; ``PYTHONPATH=src python
-    benchmarks/battery_cells.py g1 proposed "|force_feedforward=None;stance_compensation_source='com_wrench'"``),
-    so G1 keeps the settings its batteries were measured with. Talos gains from them and has them (:func:`_talos`).
+    on BRUCE (docs/walking_diagnosis.md, section 18). On G1 they gain nothing (proposed, the battery's torso and
+    swing groups with its pushes scaled by weight: torso 4 -> 3 of 16, 9 -> 8 of 48 at 12 onsets, swing 4 -> 3
+    of 4; ``PYTHONPATH=src python benchmarks/battery_cells.py g1 proposed
+    "|force_feedforward=None;stance_compensation_source='com_wrench'"``), so G1 keeps the settings its batteries
+    were measured with. Talos gains from them and has them (:func:`_talos`).
     """
     return dataclasses.replace(config, force_feedforward=False, stance_compensation_source="leg")
 
