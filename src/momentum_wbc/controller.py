@@ -342,8 +342,9 @@ class ControllerConfig:
             without; proposed 32 with against 38 without). Across a line foot the lean puts the DCM beyond the
             stance foot's outer side under the force, and when the force ends the next swing foot is on the
             inner side and cannot cross to catch it (measured: 8 N right, released with the DCM 5 cm outside
-            the left stance foot, the following steps at the 0.20 m width bound). Why mode ``"com"`` gains
-            from the lean anyway was not found.
+            the left stance foot, the following steps at the 0.20 m width bound). Mode ``"com"`` has no eq 33:
+            proposed without it (``compensate_swing=False``) gains from the lateral lean as com does (left /
+            right of 12: 5 / 7 -> 9 / 10), with it loses (10 / 10 -> 7 / 7); that interaction is not traced.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
