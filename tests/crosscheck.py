@@ -135,3 +135,20 @@ def stand_held_by_pd(plant, robot, kp, kd, steps=300):
         plant.step(np.clip(kp * (q0[7:] - q[7:]) - kd * v[6:], -robot.torque_limits, robot.torque_limits))
     q, _ = plant.state()
     return plant.data.sensordata[plant.touch_adr], q, q0
+
+
+def scene_at_stand(robot, mass_range):
+    """A :class:`MujocoPlant` of ``robot`` reset to its stand configuration, its mass, CoM and contact-point sites
+    checked against Pinocchio's (1e-9) and the total mass within ``mass_range`` [kg]; returns the plant."""
+    from momentum_wbc.sim.plant import MujocoPlant
+
+    plant = MujocoPlant(robot)
+    q = robot.stand_configuration()
+    plant.reset(q)
+    robot.update(q, np.zeros(robot.nv))
+    assert abs(plant.model.body_mass.sum() - robot.mass) < 1e-9
+    assert mass_range[0] < robot.mass < mass_range[1]
+    np.testing.assert_allclose(plant.data.subtree_com[1], robot.com, atol=1e-9)
+    for k, name in enumerate(robot.point_names):
+        np.testing.assert_allclose(plant.data.site(name).xpos, robot.point_pos[k], atol=1e-9)
+    return plant

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from crosscheck import compare, scene_motor_limits, stand_held_by_pd
+from crosscheck import compare, scene_at_stand, scene_motor_limits, stand_held_by_pd
 
 from momentum_wbc.sim.plant import MujocoPlant
 from momentum_wbc.sim.urdf_import import CONTACT_SPHERE_RADIUS, mujoco_spec_from_config
@@ -29,15 +29,8 @@ def test_g1_scene_dynamics_match_pinocchio(g1, g1_scene):
 
 
 def test_g1_scene_mass_and_com_at_stand(g1, g1_scene):
-    plant = MujocoPlant(g1)
-    q = g1.stand_configuration()
-    plant.reset(q)
-    g1.update(q, np.zeros(g1.nv))
-    assert plant.model.body_mass.sum() == pytest.approx(g1.mass, abs=1e-9)
-    assert 30.0 < g1.mass < 40.0
-    np.testing.assert_allclose(plant.data.subtree_com[1], g1.com, atol=1e-9)
+    plant = scene_at_stand(g1, (30.0, 40.0))  # mass, CoM and contact sites against Pinocchio
     for k, name in enumerate(g1.point_names):
-        np.testing.assert_allclose(plant.data.site(name).xpos, g1.point_pos[k], atol=1e-9)
         np.testing.assert_allclose(
             plant.data.geom(name).xpos, g1.point_pos[k] + [0, 0, CONTACT_SPHERE_RADIUS], atol=1e-9
         )

@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from crosscheck import compare, scene_motor_limits, stand_held_by_pd
+from crosscheck import compare, scene_at_stand, scene_motor_limits, stand_held_by_pd
 
 from momentum_wbc.sim.plant import MujocoPlant
 from momentum_wbc.sim.urdf_import import CONTACT_SPHERE_RADIUS, mujoco_spec_from_config
@@ -32,15 +32,8 @@ def test_talos_scene_dynamics_match_pinocchio(talos, talos_scene):
 
 
 def test_talos_scene_mass_and_com_at_stand(talos, talos_scene):
-    plant = MujocoPlant(talos)
-    q = talos.stand_configuration()
-    plant.reset(q)
-    talos.update(q, np.zeros(talos.nv))
-    assert plant.model.body_mass.sum() == pytest.approx(talos.mass, abs=1e-9)
-    assert 85.0 < talos.mass < 95.0
-    np.testing.assert_allclose(plant.data.subtree_com[1], talos.com, atol=1e-9)
+    plant = scene_at_stand(talos, (85.0, 95.0))  # mass, CoM and contact sites against Pinocchio
     for k, name in enumerate(talos.point_names):
-        np.testing.assert_allclose(plant.data.site(name).xpos, talos.point_pos[k], atol=1e-9)
         # the sphere's centre is a radius above the corner along the sole's normal (half-sitting rolls the
         # soles by its 0.0017 rad ankle roll, so not exactly along the world z as on G1)
         R_foot = plant.data.xmat[plant.foot_body_ids[talos.point_foot[k]]].reshape(3, 3)

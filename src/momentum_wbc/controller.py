@@ -497,6 +497,7 @@ class BipedController:
             k = cfg.com_observer.resolve_gains(6)[:, [0, 1, 0, 1]]
             self._ff_match = MomentumObserver(k, cfg.dt, 4, quadrature=cfg.com_observer.quadrature, jit=self._jit)
             self._ff_zero4 = np.zeros(4)
+            self._ff_in = np.zeros(4)  # the leg estimates fed to it each tick (-swing x, y, -stance x, y)
         #: velocity correction added to the planner's command (heading frame, vx and vy) [m/s]
         self.velocity_correction = np.zeros(2)
         self._velocity_integral = np.zeros(2)
@@ -1121,7 +1122,9 @@ class BipedController:
                 # (a momentum observer of the same gains fed the estimate as its disturbance), so that the
                 # difference below is of two equally filtered forces: unmatched, the fast swing estimate's
                 # transients went straight into the footholds (docs/walking_diagnosis.md, section 18).
-                m = self._ff_match.update(self._ff_zero4, np.array((-sw[0], -sw[1], -st[0], -st[1])))
+                u = self._ff_in
+                u[0], u[1], u[2], u[3] = -sw[0], -sw[1], -st[0], -st[1]
+                m = self._ff_match.update(self._ff_zero4, u)
                 sw = (float(m[0]), float(m[1]))
                 if self.config.stance_compensation_source == "leg":  # "com_wrench": st is that filter's own output
                     st = (float(m[2]), float(m[3]))
