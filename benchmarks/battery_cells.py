@@ -9,7 +9,9 @@ The cells are ``momentum_wbc.sim.battery``'s (``BatteryConfig(robot=ROBOT)``, pu
 battery scales them); each ``|``-separated item of the third argument is one override set (``field=value;
 sub.field=value``, as ``walk_terrain_seeds.make_config``), applied to ``tuning.controller_config_for(robot)``
 instead of BRUCE's defaults; an empty item is the robot's tuning as it is. One line per (overrides, mode):
-passed/total and each cell's outcome. Example (docs/robots.md, seventh session: G1 with BRUCE's new observer
+passed/total and each cell's outcome: ``ok`` (passed), ``miss`` (walked, missed its criterion), or the fall time;
+command cells add the figure their criterion reads (distance from the commanded path, or from the start for
+stepping and turning in place) [cm]. Example (docs/robots.md, seventh session: G1 with BRUCE's new observer
 use)::
 
     PYTHONPATH=src python benchmarks/battery_cells.py g1 proposed \
@@ -19,7 +21,6 @@ use)::
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 import multiprocessing as mp
 from collections import defaultdict
@@ -27,8 +28,7 @@ from collections import defaultdict
 from walk_terrain_seeds import make_config
 
 import momentum_wbc
-from momentum_wbc.sim.battery import BatteryConfig, case_config, cases
-from momentum_wbc.sim.scenarios import run_scenario
+from momentum_wbc.sim.battery import BatteryConfig, cases, run_cell
 from momentum_wbc.tuning import controller_config_for
 
 LOGGER = logging.getLogger("battery_cells")
@@ -43,11 +43,15 @@ def _run(job):
     robot_name, short, groups, onsets, name, mode, ov = job
     bat = _battery(robot_name, short, groups, onsets)
     case = next(c for c in cases(bat) if c.name == name)
-    cfg = case_config(bat, case, mode)
     base = controller_config_for(momentum_wbc.load_robot(robot_name))
-    cfg = dataclasses.replace(cfg, controller_config=make_config(ov, base))
-    s = run_scenario(cfg).summary
-    return (ov, mode), name, "ok" if not s["fell"] and s["qp_failures"] == 0 else f"{s['fall_time_s'] or 0:.2f}"
+    row = run_cell(bat, case, mode, controller_config=make_config(ov, base))
+    if not row["survived"] or row.get("qp_failures"):
+        return (ov, mode), name, f"{row.get('fall_time_s') or 0:.2f}"
+    res = "ok" if row["passed"] else "miss"
+    if case.criterion in ("command", "in_place"):  # the figure the criterion reads [cm]
+        dev = row.get("start_deviation_m") if case.criterion == "in_place" else row.get("path_deviation_m")
+        res += f" {100 * (dev if dev is not None else float('nan')):.1f}cm"
+    return (ov, mode), name, res
 
 
 def main() -> None:
@@ -64,7 +68,7 @@ def main() -> None:
     groups = tuple(a.groups.split(","))
     onsets = tuple(float(x) for x in a.onsets.split(",") if x) or None
     bat = _battery(a.robot, a.short, groups, onsets)
-    names = [c.name for c in cases(bat) if c.criterion not in ("command", "in_place", "stop")]
+    names = [c.name for c in cases(bat)]
     jobs = [(a.robot, a.short, groups, onsets, n, m, ov) for ov in a.overrides.split("|") for m in a.modes.split(",")
             for n in names]  # fmt: skip
     with mp.get_context("spawn").Pool(a.jobs) as pool:
@@ -73,7 +77,7 @@ def main() -> None:
     for key, name, res in out:
         rows[key].append(f"{name}: {res}")
     for (ov, mode), cells in rows.items():
-        ok = sum(c.endswith(": ok") for c in cells)
+        ok = sum(": ok" in c for c in cells)
         LOGGER.info("%s %-50s %-9s %d/%d  %s", a.robot, ov or "tuning", mode, ok, len(cells), " | ".join(cells))
 
 

@@ -15,14 +15,24 @@ from __future__ import annotations
 import ast
 import dataclasses
 import logging
+import math
 import sys
 
 import numpy as np
 
 from momentum_wbc.controller import ControllerConfig
+from momentum_wbc.planner.trim import GaitTrim
 from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
 
 LOGGER = logging.getLogger("walk_terrain_seeds")
+
+
+def _value(text: str):
+    """A literal, or a config object built from literals (``GaitTrim()``, ``GaitTrim(speeds=(0.0,), ...)``)."""
+    try:
+        return ast.literal_eval(text)
+    except ValueError:
+        return eval(text, {"__builtins__": {}}, {"GaitTrim": GaitTrim, "inf": math.inf})  # noqa: S307
 
 
 def make_config(overrides: str, base: ControllerConfig | None = None) -> ControllerConfig:
@@ -33,7 +43,7 @@ def make_config(overrides: str, base: ControllerConfig | None = None) -> Control
     cfg = ControllerConfig() if base is None else base
     for item in (x for x in overrides.split(";") if x):
         key, value = item.split("=", 1)
-        val = float(value) if value in ("inf", "-inf") else ast.literal_eval(value)
+        val = float(value) if value in ("inf", "-inf") else _value(value)
         owner, name = (cfg, key) if "." not in key else (getattr(cfg, key.split(".", 1)[0]), key.split(".", 1)[1])
         if isinstance(val, tuple) and isinstance(getattr(owner, name, None), np.ndarray):
             val = np.array(val, dtype=float)

@@ -629,6 +629,49 @@ def test_stepping_in_place_stays_near_its_start_with_the_path_p_term():
     assert excursion < 0.11, excursion
 
 
+def _walk_in_place(config: ControllerConfig, yaw_rate: float = 0.0, duration: float = 6.5) -> tuple[float, dict]:
+    """The battery's ``cmd in-place`` / ``cmd yaw+...`` start (command as a step at the 0.5 s walk start), proposed,
+    truth: the CoM's largest horizontal distance from where it stood when told to walk [m], and the log."""
+    cfg = scenario_defaults("walk", controller="proposed", duration=duration, command=(0.0, 0.0, yaw_rate),
+                            command_ramp=0.0, controller_config=config)  # fmt: skip
+    res = run_scenario(cfg)
+    assert not res.summary["fell"]
+    log = res.log
+    com = log["com"][log["t"] >= cfg.walk_start, :2]
+    return float(np.linalg.norm(com - com[0], axis=1).max()), log
+
+
+def test_stepping_in_place_holds_its_start_with_the_gait_trim():
+    """Issue 12 asks 3 cm from the start stepping in place. The gait's own forward bias (about 3.4 cm of DCM per
+    step: docs/walking_diagnosis.md, section 15) is learnt online by the drift estimate and the velocity and
+    path integrals, from zero at each start: without a trim BRUCE marches 9 cm in its first 1.5 s. With
+    BRUCE's trim (``ControllerConfig.gait_trim``, what those estimates converge to) the learning starts
+    there. 6 s from the walk start: measured 2.1 cm (20 s in the battery: 2.1 cm), bound 3 cm; without the
+    trim measured 9.2 cm, bound > 6 cm (section 19)."""
+    from momentum_wbc.planner.trim import GaitTrim
+
+    trimmed, _ = _walk_in_place(ControllerConfig())
+    assert trimmed < 0.03, trimmed
+    untrimmed, _ = _walk_in_place(ControllerConfig(gait_trim=GaitTrim()))
+    assert untrimmed > 0.06, untrimmed
+
+
+def test_turning_in_place_turns_at_the_commanded_rate_and_stays_put():
+    """Turning in place at 0.5 rad/s (the battery's ``cmd yaw+0.5``), 6 s: the base turns at the commanded rate
+    and the CoM stays within the issue's 5 cm of its start. The gait heading was the landed foot's planned yaw,
+    which eq 23 advances by ``yaw_rate * T_nom`` per step however long the step lasts: 4 % fast on BRUCE,
+    the controller's commanded path turned with it and an arc at 0.2 m/s and 0.3 rad/s left its commanded
+    path by 10 cm in 20 s (docs/walking_diagnosis.md, section 19). Now the heading is the command integrated in
+    time. Measured: yaw rate over 2-6.5 s 0.5000 rad/s (0.52 before), CoM 2.5 cm from its start; bounds 0.5 %
+    and 5 cm."""
+    excursion, log = _walk_in_place(ControllerConfig(), yaw_rate=0.5)
+    t, yaw = log["t"], np.unwrap(log["base_rpy"][:, 2])
+    late = t >= 2.0
+    rate = float(np.polyfit(t[late], yaw[late], 1)[0])
+    assert rate == pytest.approx(0.5, rel=5e-3), rate
+    assert excursion < 0.05, excursion
+
+
 def _ground_force(plant) -> tuple[np.ndarray, float]:
     """Total ground force on the robot (world frame) and the x of its centre of pressure, from MuJoCo's contacts."""
     import mujoco

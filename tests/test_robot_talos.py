@@ -9,6 +9,7 @@ forces over random states, contact sites at the config's sole corners), its moto
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -70,7 +71,14 @@ def test_talos_stand_pose_rests_on_all_corners(talos):
 
 def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     from momentum_wbc.controller import ControllerConfig
-    from momentum_wbc.tuning import SIX_DOF_SWING_ROWS, controller_config_for, robot_scale, scaled_controller_config
+    from momentum_wbc.planner.trim import GaitTrim
+    from momentum_wbc.tuning import (
+        SIX_DOF_SWING_ROWS,
+        controller_config_for,
+        robot_scale,
+        scaled_controller_config,
+        timed_start,
+    )
 
     cfg, s = controller_config_for(talos), robot_scale(talos)
     assert 2.3 < s.lam < 2.4 and 20.0 < s.mu < 20.6 and s.points_per_foot == 4 and s.leg_dof == 6
@@ -80,11 +88,15 @@ def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     base = ControllerConfig()
     # eq 22's nominal DCM offset w / (1 + sigma): proportional to the stance width at equal omega T
     assert cfg.start_shift_offset == pytest.approx(base.start_shift_offset * s.stance_width / base.planner.stance_width)
-    # the only differences from the generic scaling: the offset and the torque limits in the QP
+    # the only differences from the generic scaling: the offset, the torque limits in the QP and the timed
+    # lift-off it was measured with (the DCM start of the eighth session is BRUCE's)
     generic = scaled_controller_config(talos)
     assert cfg.wbc.torque_limit_margin == 0.1 and generic.wbc.torque_limit_margin is None
+    assert math.isinf(cfg.start_dcm_tolerance) and not cfg.start_shift_feedforward
     wbc = dataclasses.replace(generic.wbc, torque_limit_margin=cfg.wbc.torque_limit_margin)
-    assert repr(cfg) == repr(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))
+    expected = timed_start(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))
+    assert repr(cfg) == repr(expected)
+    assert cfg.gait_trim == GaitTrim()  # BRUCE's trim is not scaled onto another robot
     # G1 keeps the lam-scaled offset it was measured with
     assert controller_config_for(g1).start_shift_offset == pytest.approx(base.start_shift_offset * robot_scale(g1).lam)
 

@@ -35,6 +35,7 @@ from .planner import DCMStepPlanner, GaitConfig, GaitScheduler, PlannerConfig
 from .planner.drift import DCMDriftConfig, DCMDriftEstimator
 from .planner.gait import EVENT_STAND, EVENT_START, EVENT_TOUCHDOWN
 from .planner.swing import SwingConfig, SwingTrajectory
+from .planner.trim import BRUCE_GAIT_TRIM, GaitTrim
 from .wbc import CoMReference, TorqueLimiter, WBCConfig, WeightedWBC
 from .wbc import _kernels as _wk
 
@@ -131,16 +132,20 @@ class ControllerConfig:
             touchdown, the first step went to the 0.20 m width bound and the whole stepping-in-place gait
             sat 4-5 cm to the side for 2 s (docs/walking_diagnosis.md, section 14). The DCM, not the CoM, is
             the state eq 23 plans from, and reaching it while the CoM is still moving keeps the CoM nearer
-            the middle. ``inf`` (default): lift off at ``start_shift_time``, the previous rule. 0.005 m
-            with ``start_shift_feedforward``: stepping in place lifts off 0.09 s into the shift, the first
-            step lands at its nominal place (-7.0 cm across, 1.6 cm from the shift target along) and the CoM
-            stays within 1 cm across, but BRUCE then survives a 6 N forward torso push for 0.7 s at 0 of 6
-            onsets (2.0-2.4 s) against 2-3 of 6 with the previous start, so it is off by default
-            (docs/walking_diagnosis.md, section 14).
+            the middle. ``inf``: lift off at ``start_shift_time``, the previous rule (G1 and Talos keep it,
+            ``momentum_wbc.tuning.timed_start``). Default 0.005 m with ``start_shift_feedforward``: stepping
+            in place lifts off 0.09 s into the shift, the first step lands at its nominal place and the CoM
+            stays within 1 cm across; walking at 0.2-0.3 m/s the largest distance from the commanded path
+            drops from 6.3-6.4 cm (the start's lateral offset, returned over 3 s) to 1.9-3.1 cm
+            (docs/walking_diagnosis.md, section 19). At the fourth session's defaults it had cost the 6 N
+            forward torso push at 2.0-2.4 s (section 14); at the eighth's that push walks at 8 of 8 onsets in
+            proposed and com either way (standard 7 -> 5 of 8; over the 48 torso runs at 3.0-3.44 s standard
+            18 -> 20, com 21 -> 21, proposed 38 -> 36).
         start_shift_timeout: with a finite ``start_dcm_tolerance``, the latest lift-off after
             :meth:`BipedController.start_walking` [s].
         start_shift_feedforward: give the weight shift's CoM reference the smoothstep's velocity and
-            acceleration along the line between the feet (default False: the position alone, as before).
+            acceleration along the line between the feet (default True, with ``start_dcm_tolerance``; False:
+            the position alone, the rule before the eighth session).
         path_from_walk_request: the commanded path starts where the CoM stood at
             :meth:`BipedController.start_walking`, not where the weight shift left it at lift-off (up to 3-4 cm
             to the side with the DCM start). Default False: with it the 5 mm board-edge case of
@@ -258,6 +263,17 @@ class ControllerConfig:
             (docs/walking_diagnosis.md, section 14), which the term along the heading removes; along only,
             the 6 N forward torso push was survived at 5 of 6 onsets (3 of 6 with 1.0). With 1.0 the battery's
             command cases track 1-2 cm better, walking while turning most (docs/walking_diagnosis.md).
+        gait_trim: the gait's own DCM bias at each commanded speed (:class:`~momentum_wbc.planner.trim.GaitTrim`),
+            added to the planner's command and DCM shift every tick; the velocity and path integrals and the
+            drift estimate then learn only what it does not hold. Default: BRUCE's
+            (:data:`~momentum_wbc.planner.trim.BRUCE_GAIT_TRIM`, what those had learnt after 20 s at -0.2, 0, 0.2
+            and 0.3 m/s and turning at 0.5 rad/s); other robots get none (``momentum_wbc.tuning``) until
+            calibrated (:func:`momentum_wbc.sim.calibration.calibrate_gait_trim`). Not in the paper. Without it
+            the bias (about 3.4 cm of DCM per step forward stepping in place: docs/walking_diagnosis.md,
+            section 15) is learnt from zero at every start and after every command change: BRUCE marched 9 cm
+            in its first 1.5 s stepping in place, and turning in place at 0.5 rad/s the integrals needed 4 s
+            to learn -0.035 m/s across the heading while the CoM went 6 cm from its start (section 19; that
+            lateral part's cause is not traced).
         path_window: path errors larger than this are not integrated [m] (a push being recovered).
         velocity_integral_window: steps whose mean velocity differs from the command by more than this are
             not integrated [m/s]: they are a push being recovered, not a bias, and winding the integral up
@@ -363,9 +379,9 @@ class ControllerConfig:
     touchdown_grace: float = 0.0
     start_shift_time: float = 0.3
     start_shift_offset: float = 0.031
-    start_dcm_tolerance: float = math.inf
+    start_dcm_tolerance: float = 0.005
     start_shift_timeout: float = 1.0
-    start_shift_feedforward: bool = False
+    start_shift_feedforward: bool = True
     path_from_walk_request: bool = False
     replan_stop: float = 0.05
     swing: SwingConfig = field(default_factory=lambda: SwingConfig(touchdown_velocity=(0.0, 0.0, -0.3)))
@@ -377,6 +393,7 @@ class ControllerConfig:
     path_proportional_gain: float = 0.0
     path_proportional_gate: float = 0.025
     path_proportional_lateral: float = 0.0
+    gait_trim: GaitTrim = field(default_factory=lambda: BRUCE_GAIT_TRIM)
     compensate_stance: bool = True
     compensate_swing: bool = True
     stance_compensation_source: str = "com_wrench"
@@ -504,9 +521,14 @@ class BipedController:
         #: the commanded path (world x, y) the CoM should follow while walking [m], None before walking
         self.path: np.ndarray | None = None
         self._path_integral = np.zeros(2)
+        self._trim_key: tuple | None = None  # the command config.gait_trim was last evaluated at
+        self._trim = (0.0, 0.0, 0.0)
         self._path_p_open = True  # config.path_proportional_gate: no push seen in the last step's DCM residual
         self._td_com = None
         self._td_time = 0.0
+        self._drift_heading = 0.0  # the gait heading at the drift estimate's last touchdown [rad]
+        self._td_heading = 0.0  # the gait heading at _td_time [rad]
+        self._cmd_heading = 0.0  # the shaped yaw-rate command integrated in time since the lift-off [rad]
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
         self._initialized = False
@@ -581,6 +603,8 @@ class BipedController:
         self._shift = None
         g.start()
         self.drift.reset()
+        self._drift_heading = g.heading
+        self._cmd_heading = g.heading
         self._path_p_open = True
         self._td_com = None
         self.path = np.array(origin, dtype=float)
@@ -694,8 +718,18 @@ class BipedController:
         ready = self._dcm_over_support() if g.stop_requested else True
         event = g.advance(t, right, left, ready)
         if event == EVENT_TOUCHDOWN or event == EVENT_STAND:
-            g.heading = g.target_yaw
+            # The gait heading is the shaped yaw-rate command integrated in time. It was the landed foot's
+            # planned yaw, which eq 23 advances by yaw_rate * T_nom per step whatever the step lasts: steps of
+            # 0.23 s for T_nom 0.24 s turned BRUCE 2.4-2.8 % faster than commanded, and the controller's own path
+            # (integrated along that heading) left the commanded arc by 10 cm in 20 s (docs/walking_diagnosis.md,
+            # section 19).
+            # Never more than a yaw step from the landed foot, whose yaw eq 23 bounds (max_yaw_step).
+            lead = self.config.planner.max_yaw_step
+            g.heading = g.target_yaw + min(max(self._cmd_heading - g.target_yaw, -lead), lead)
+            self._cmd_heading = g.heading
             self._update_velocity_correction(t, g.command)
+            self.drift.rotate(g.heading - self._drift_heading)  # the drift lives in the heading frame
+            self._drift_heading = g.heading
             u_before = self.drift.u
             self.drift.last_step = None
             self.drift.touchdown()
@@ -747,8 +781,13 @@ class BipedController:
         cfg, robot = self.config, self.robot
         if self._td_com is not None and t - self._td_time > 1e-3 and cfg.velocity_integral_gain > 0:
             v = (robot.com[:2] - self._td_com) / (t - self._td_time)
+            # The step's chord lies along the heading at mid-step: in the step's end heading a walk on an arc
+            # reads a false lateral error of v * dpsi / 2 every step (0.007 m/s at 0.2 m/s, 0.3 rad/s), which the
+            # integral summed to a 0.02-0.03 m/s lateral correction and a 10 cm deviation from the arc.
+            h_mid = 0.5 * (self.gait.heading + self._td_heading)
+            cm, sm = math.cos(h_mid), math.sin(h_mid)
+            v_h = np.array([cm * v[0] + sm * v[1], -sm * v[0] + cm * v[1]])
             c, s = math.cos(self.gait.heading), math.sin(self.gait.heading)
-            v_h = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
             err = np.asarray(cmd[:2]) - v_h
             if np.all(np.abs(err) <= cfg.velocity_integral_window):
                 self._velocity_integral += err
@@ -765,6 +804,7 @@ class BipedController:
             self._velocity_integral = (self.velocity_correction - self._path_integral) / cfg.velocity_integral_gain
         self._td_com = robot.com[:2].copy()
         self._td_time = t
+        self._td_heading = self.gait.heading
 
     def _touchdown_hold(self, t: float, contacts: np.ndarray, tau_st: np.ndarray) -> np.ndarray:
         """``ControllerConfig.stance_touchdown_hold``: the stance compensation held through a touchdown impact.
@@ -847,8 +887,10 @@ class BipedController:
         cfg, robot, g = self.config, self.robot, self.gait
         cmd = g.command
         path, hd = self.path, g.heading
-        if path is not None:  # the commanded path: the shaped command integrated along the heading
-            ch, sh = math.cos(hd), math.sin(hd)
+        if path is not None:  # the commanded path: the shaped command integrated along the commanded heading
+            hc = self._cmd_heading + 0.5 * cfg.dt * cmd[2]  # the period's mid-point
+            self._cmd_heading += cfg.dt * cmd[2]
+            ch, sh = math.cos(hc), math.sin(hc)
             path[0] += cfg.dt * (ch * cmd[0] - sh * cmd[1])
             path[1] += cfg.dt * (sh * cmd[0] + ch * cmd[1])
         t_in = t - g.step_start
@@ -857,6 +899,12 @@ class BipedController:
         xi_y = float(com[1]) + float(vcom[1]) / self.omega
         anchor = g.stance_anchor
         fx, fy = self._force_feedforward()
+        if cmd != self._trim_key:  # config.gait_trim at this command (a few float operations, once per change)
+            self._trim_key, self._trim = cmd, cfg.gait_trim.at(cmd)
+        t_vx, t_vy, t_u = self._trim
+        if t_u != 0.0:  # the trim's DCM shift, along the heading, joins the force feed-forward's
+            fx += math.cos(hd) * t_u
+            fy += math.sin(hd) * t_u
         # The drift estimate learns what the planner's model does not explain: the residual about p - u_f - u_k,
         # u_k the constant shift whose DCM effect over the step equals the swing term kappa (p_1 - o).
         kx = ky = 0.0
@@ -892,7 +940,7 @@ class BipedController:
                     vc0 = min(max(vc0 + kp * ehx, -lim), lim)
                     if cfg.path_proportional_lateral > 0.0:
                         vc1 = min(max(vc1 + cfg.path_proportional_lateral * kp * ehy, -lim), lim)
-            cmd_plan = (cmd[0] + vc0, cmd[1] + vc1, cmd[2])
+            cmd_plan = (cmd[0] + vc0 + t_vx, cmd[1] + vc1 + t_vy, cmd[2])
             # plan() without its input checks: every argument is a finite float built here (the state was
             # checked by robot.update, t and the command at the top of step()).
             plan = self.planner._plan_checked(

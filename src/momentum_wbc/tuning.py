@@ -50,6 +50,7 @@ import numpy as np
 
 from .controller import ControllerConfig, resolve_swing_contact_hold
 from .model.base import FEET
+from .planner.trim import GaitTrim
 
 LOGGER = logging.getLogger(__name__)
 
@@ -195,6 +196,8 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         force_feedforward_margin=base.force_feedforward_margin * lam,
         force_feedforward_limit=base.force_feedforward_limit * lam,
         start_dcm_tolerance=base.start_dcm_tolerance * lam,
+        # the gait trim is BRUCE's calibration (momentum_wbc.sim.calibration), not a length: none for another robot
+        gait_trim=GaitTrim(),
         start_shift_timeout=base.start_shift_timeout * tau,
         swing_ground_margin=base.swing_ground_margin * lam,
         replan_stop=base.replan_stop * tau,
@@ -231,12 +234,24 @@ def sixth_session_compensation(config: ControllerConfig) -> ControllerConfig:
     return dataclasses.replace(config, force_feedforward=False, stance_compensation_source="leg")
 
 
+def timed_start(config: ControllerConfig) -> ControllerConfig:
+    """``config`` with the lift-off rule before the eighth session: at ``start_shift_time``, the position reference.
+
+    The eighth session made the DCM start the default on BRUCE (``start_dcm_tolerance`` 5 mm with
+    ``start_shift_feedforward``: the first foot lifts off when the DCM reaches the shift target;
+    docs/walking_diagnosis.md, section 19). It was measured on BRUCE only, so G1 and Talos keep the rule their
+    batteries were measured with.
+    """
+    return dataclasses.replace(config, start_dcm_tolerance=math.inf, start_shift_feedforward=False)
+
+
 def _g1(robot) -> ControllerConfig:
     """Unitree G1: BRUCE's settings scaled by the model (lam 1.87, tau 1.37, mu 7.49: docs/robots.md).
 
-    With :func:`sixth_session_compensation` (the seventh session's observer use loses G1 cells).
+    With :func:`sixth_session_compensation` (the seventh session's observer use loses G1 cells) and
+    :func:`timed_start`.
     """
-    return sixth_session_compensation(scaled_controller_config(robot))
+    return timed_start(sixth_session_compensation(scaled_controller_config(robot)))
 
 
 def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerConfig | None = None) -> ControllerConfig:
@@ -261,7 +276,8 @@ def _talos(robot) -> ControllerConfig:
     battery's torso cells (pushes scaled by weight), proposed, 5 -> 9 of 16, swing 4 -> 4 of 4
     (``benchmarks/battery_cells.py talos proposed "|force_feedforward=False;stance_compensation_source='leg'"``).
 
-    Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md) but for :func:`width_scaled_start_shift` and
+    Scaled as G1 (lam 2.35, tau 1.53, mu 20.3: docs/robots.md; with :func:`timed_start`) but for
+    :func:`width_scaled_start_shift` and
     ``wbc.torque_limit_margin = 0.1`` (the eq-40 torque within 0.9 of the URDF efforts as QP rows).
 
     Talos stands with its feet 0.17 m apart, 0.19 of its CoM height (BRUCE 0.38, G1 0.34). Scaled by ``lam`` the
@@ -277,7 +293,7 @@ def _talos(robot) -> ControllerConfig:
     cells 4 -> 3 of 4) and on BRUCE none of proposed's (docs/wbc.md), so they keep it off (it costs about 1.5
     times the WBC solve).
     """
-    cfg = width_scaled_start_shift(robot, scaled_controller_config(robot))
+    cfg = timed_start(width_scaled_start_shift(robot, scaled_controller_config(robot)))
     return dataclasses.replace(cfg, wbc=dataclasses.replace(cfg.wbc, torque_limit_margin=0.1))
 
 
@@ -303,5 +319,6 @@ __all__ = [
     "robot_scale",
     "scaled_controller_config",
     "sixth_session_compensation",
+    "timed_start",
     "width_scaled_start_shift",
 ]

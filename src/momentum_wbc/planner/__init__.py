@@ -19,12 +19,15 @@ from .lipm import (
 )
 from .step_planner import DCMStepPlanner, StepPlan
 from .swing import Quintic, SwingConfig, SwingTrajectory, quintic_coefficients
+from .trim import BRUCE_GAIT_TRIM, GaitTrim
 
 __all__ = [
+    "BRUCE_GAIT_TRIM",
     "DCMStepPlanner",
     "GaitConfig",
     "GaitScheduler",
     "GaitState",
+    "GaitTrim",
     "NominalStep",
     "PlannerConfig",
     "Quintic",

@@ -128,6 +128,18 @@ class DCMDriftEstimator:
         self.u = (0.0, 0.0)
         self.last_step: tuple[float, float] | None = None
 
+    def rotate(self, angle: float) -> tuple[float, float]:
+        """Turn the estimate ``u`` by ``angle`` [rad] about the vertical, and return it.
+
+        What the estimate holds is mostly the walker's own (the swing leg's moment, the touchdown impact), fixed
+        in its heading frame, not in the world: the controller turns it with the gait's heading at every
+        touchdown, before the step is folded in.
+        """
+        c, s = math.cos(angle), math.sin(angle)
+        ux, uy = self.u
+        self.u = (c * ux - s * uy, s * ux + c * uy)
+        return self.u
+
     def update(self, xi_x: float, xi_y: float, p_x: float, p_y: float) -> tuple[float, float]:
         """Record the DCM ``xi`` and the CoP ``p`` planned for the coming period; return the shift ``u`` [m].
 

@@ -172,11 +172,13 @@ def cases(config: BatteryConfig) -> list[Case]:
 
 
 def case_config(config: BatteryConfig, case: Case, controller: str, estimator: str | None = None,
-                noise_seed: int | None = None):  # fmt: skip
+                noise_seed: int | None = None, *, controller_config=None):  # fmt: skip
     """The :class:`~momentum_wbc.sim.scenarios.ScenarioConfig` of one cell.
 
     ``estimator`` (default: ``config.estimator``, ``"kf"`` for ``"both"``) and, for ``"kf"``, the sensor-noise
-    seed (default: ``config.noise_seeds[0]``).
+    seed (default: ``config.noise_seeds[0]``). ``controller_config``: a
+    :class:`~momentum_wbc.controller.ControllerConfig` for the cell (None: the robot's tuning), e.g. your own
+    settings run through the battery's cases (``benchmarks/battery_cells.py``).
     """
     from .scenarios import scenario_defaults, with_push
     from .sensors import SensorNoiseConfig
@@ -196,6 +198,8 @@ def case_config(config: BatteryConfig, case: Case, controller: str, estimator: s
         cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, scale_with_robot=True))
     if case.push is not None:
         cfg = with_push(cfg, **case.push)
+    if controller_config is not None:
+        cfg = dataclasses.replace(cfg, controller_config=controller_config)
     return cfg
 
 
@@ -248,12 +252,15 @@ def command_metrics(log: dict, command, t0: float, settle: float = 2.0) -> dict:
 
 
 def run_cell(config: BatteryConfig, case: Case, controller: str, estimator: str | None = None,
-             noise_seed: int | None = None) -> dict:  # fmt: skip
-    """Run one cell; never raises for a controller failure (the error is the result)."""
+             noise_seed: int | None = None, *, controller_config=None) -> dict:  # fmt: skip
+    """Run one cell; never raises for a controller failure (the error is the result).
+
+    ``controller_config`` as in :func:`case_config`.
+    """
     from .scenarios import run_scenario
 
     t0 = time.perf_counter()
-    cfg = case_config(config, case, controller, estimator, noise_seed)
+    cfg = case_config(config, case, controller, estimator, noise_seed, controller_config=controller_config)
     try:
         res = run_scenario(cfg)
     except Exception as err:  # noqa: BLE001 - a cell that raises is reported, the battery goes on

@@ -271,6 +271,10 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         "qp_ok": (),
         "T": (),
         "target": (2,),
+        # the gait's learnt corrections: the planner's velocity correction (heading frame) [m/s] and the
+        # DCM-drift shift (world) [m] (ControllerConfig.initial_velocity_correction / initial_drift)
+        "velocity_correction": (2,),
+        "dcm_drift": (2,),
         "tick_s": (),
         "base_vel_err": (3,),
         "base_rpy": (3,),
@@ -376,6 +380,8 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
                 log["swing_err"][k] = float(np.linalg.norm(robot.foot_pos[sw] - ref))
         log["push_force"][k] = plant.applied_force
         log["push_on"][k] = float(push_active)
+        log["velocity_correction"][k] = ctl.velocity_correction
+        log["dcm_drift"][k] = ctl.drift.u
         # The estimate compared with the applied force: the swing-foot estimate of the leg observer for a
         # swing-foot push, else the total estimated external force (the CoM-wrench observer's force).
         obs = info["observer"]
