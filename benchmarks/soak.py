@@ -10,7 +10,7 @@ Reported per seed: the fall time (CoM less than 0.22 m above the lowest contact 
 failures, the largest ``|tau| / tau_max`` and whether every torque was finite, and the events up to the fall.
 
 Usage: ``PYTHONPATH=src python benchmarks/soak.py [--duration 120] [--seeds 0,1,2] [--mode proposed]
-[--scale 1.0]``.
+[--scale 1.0] [--overrides "field=value;..."]``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import logging
 import math
 
 import numpy as np
+from walk_terrain_seeds import make_config
 
 import momentum_wbc
 from momentum_wbc import BipedController
@@ -30,11 +31,11 @@ COMMAND_RANGE = (0.3, 0.15, 0.5)
 TORSO_SAGITTAL_N, TORSO_LATERAL_N, SWING_N = 10.0, 8.0, 10.0
 
 
-def soak(seed: int, duration: float, mode: str, scale: float) -> dict:
+def soak(seed: int, duration: float, mode: str, scale: float, config=None) -> dict:
     """One soak run; returns its summary (``fell``, ``fall_time_s``, ``qp_failures``, ``tau_ratio``, ``events``)."""
     rng = np.random.default_rng(seed)
     robot = momentum_wbc.load_robot("bruce")
-    ctl = BipedController(robot, mode=mode)
+    ctl = BipedController(robot, mode=mode, config=config)
     plant = MujocoPlant(robot)
     plant.reset(robot.stand_configuration())
     dt = ctl.config.dt
@@ -108,10 +109,12 @@ def main() -> None:
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--mode", default="proposed")
     ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--overrides", default="", help='ControllerConfig overrides, "field=value;sub.field=value"')
     args = ap.parse_args()
+    config = make_config(args.overrides) if args.overrides else None
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     for seed in (int(s) for s in args.seeds.split(",")):
-        r = soak(seed, args.duration, args.mode, args.scale)
+        r = soak(seed, args.duration, args.mode, args.scale, config)
         LOGGER.info("seed %d %s: %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
                     f"fell at {r['fall_time_s']:.2f} s" if r["fell"] else f"walked {args.duration:g} s",
                     r["qp_failures"], r["tau_ratio"], r["finite"])  # fmt: skip

@@ -18,9 +18,13 @@ def seconds(td):
 
 @pytest.fixture(scope="module")
 def swing_push_run(tmp_path_factory):
-    """A swing-push run through the push (3.0-3.2 s) and the recording `sim --rerun` wrote."""
+    """A swing-push run through the push and the recording `sim --rerun` wrote.
+
+    The push starts at the pushed foot's first lift-off after 3.0 s: 3.38 s since the DCM start of the eighth
+    session (3.0 s before), so the run lasts 3.7 s.
+    """
     out = tmp_path_factory.mktemp("view") / "sp"
-    rc = cli.main(["sim", "swing-push", "--duration", "3.3", "--no-plots", "-q", "--rerun", "--out", str(out)])
+    rc = cli.main(["sim", "swing-push", "--duration", "3.7", "--no-plots", "-q", "--rerun", "--out", str(out)])
     assert rc == 0
     return out, sim_io.read_log_csv(out / "log.csv"), read_recording(out / "recording.rrd")
 
