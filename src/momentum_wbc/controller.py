@@ -138,9 +138,9 @@ class ControllerConfig:
             stays within 1 cm across; walking at 0.2-0.3 m/s the largest distance from the commanded path
             drops from 6.3-6.4 cm (the start's lateral offset, returned over 3 s) to 1.9-3.1 cm
             (docs/walking_diagnosis.md, section 19). At the fourth session's defaults it had cost the 6 N
-            forward torso push at 2.0-2.4 s (section 14); at the eighth's that push walks at 8 of 8 onsets in
-            proposed and com either way (standard 7 -> 5 of 8; over the 48 torso runs at 3.0-3.44 s standard
-            18 -> 20, com 21 -> 21, proposed 38 -> 36).
+            forward torso push at 2.0-2.4 s (section 14); at the seventh's it moved the pushes within their
+            one-run noise (that push 7 / 8 / 8 -> 5 / 8 / 8 of 8 for standard / com / proposed, the 48 torso
+            runs at 3.0-3.44 s 18 / 21 / 38 -> 20 / 21 / 36, the swing grid 47 / 48 / 59 -> 46 / 48 / 60).
         start_shift_timeout: with a finite ``start_dcm_tolerance``, the latest lift-off after
             :meth:`BipedController.start_walking` [s].
         start_shift_feedforward: give the weight shift's CoM reference the smoothstep's velocity and
@@ -720,7 +720,7 @@ class BipedController:
         if event == EVENT_TOUCHDOWN or event == EVENT_STAND:
             # The gait heading is the shaped yaw-rate command integrated in time. It was the landed foot's
             # planned yaw, which eq 23 advances by yaw_rate * T_nom per step whatever the step lasts: steps of
-            # 0.23 s for T_nom 0.24 s turned BRUCE 2.4-2.8 % faster than commanded, and the controller's own path
+            # 0.23 s for T_nom 0.24 s turned BRUCE 4 % faster than commanded, and the controller's own path
             # (integrated along that heading) left the commanded arc by 10 cm in 20 s (docs/walking_diagnosis.md,
             # section 19).
             # Never more than a yaw step from the landed foot, whose yaw eq 23 bounds (max_yaw_step).
