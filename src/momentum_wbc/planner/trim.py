@@ -74,8 +74,11 @@ class GaitTrim:
 
 
 #: BRUCE's trim at the library defaults, mode proposed: what the controller had learnt (with no trim) after 20 s
-#: at each speed, mean over the last 5 s (``benchmarks/calibrate_trim.py``; docs/walking_diagnosis.md, section
-#: 19). Standard and com learn the same to within 0.3 cm and 0.003 m/s stepping in place.
+#: at each speed, mean over the last 5 s (``PYTHONPATH=src python benchmarks/calibrate_trim.py --from-zero``
+#: reproduces the table to 0.001 m/s and 0.1 mm; docs/walking_diagnosis.md, section 19). Standard and com learn
+#: the same to within 0.3 cm and 0.003 m/s stepping in place. ``turn_lateral`` was read off the per-step logs
+#: turning in place (-0.033 to -0.04 m/s at 0.5 rad/s); the tool's 20 s mean gives -0.060, with which the
+#: battery's two turning rows measure the same (2.6 and 4.0 cm).
 BRUCE_GAIT_TRIM = GaitTrim(
     speeds=(-0.2, 0.0, 0.2, 0.3),
     velocity=(-0.127, -0.028, 0.015, 0.042),
