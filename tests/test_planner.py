@@ -550,3 +550,28 @@ def test_swing_acceleration_keeps_the_first_foothold_where_the_swing_can_still_g
     assert unbounded.plan(xi, p0, 0.0, "right", t0, (0.2, 0.0, 0.0)).footholds[0, 0] == pytest.approx(0.2, abs=1e-6)
     with pytest.raises(InputError, match="swing_acceleration"):
         PlannerConfig(swing_acceleration=float("nan"))
+
+
+def test_next_swing_travel_bounds_the_second_footholds_distance_from_the_stance_foot():
+    """``PlannerConfig.next_swing_travel``: the foot in stance now swings at step 2, from ``p_0`` to ``p_2``; with
+    the bound its travel along the stance heading stays within it (the QP's own constraint), without it a fast
+    command plans 0.4 m. Yawed stance foot, so the heading frame is not the world frame. The option runs on the
+    NumPy path only (the compiled kernels do not have its rows)."""
+    yaw = 0.4
+    c, s = np.cos(yaw), np.sin(yaw)
+    kw = {"xi": [0.15 * c, 0.15 * s - 0.04], "stance_pos": [0.0, -0.07], "stance_yaw": yaw, "stance_side": "right",
+          "t0": 0.05, "command": (0.3, 0.0, 0.0)}  # fmt: skip
+    free = DCMStepPlanner(PlannerConfig()).plan(**kw)
+    bounded_planner = DCMStepPlanner(PlannerConfig(next_swing_travel=0.12), jit=True)
+    assert not bounded_planner._jit
+    bounded = bounded_planner.plan(**kw)
+    assert free.found and bounded.found
+
+    def travel(plan):
+        d = plan.footholds[1] - np.array(kw["stance_pos"])
+        return float(c * d[0] + s * d[1])
+
+    assert travel(free) > 0.3
+    assert abs(travel(bounded)) <= 0.12 + 1e-6
+    with pytest.raises(InputError):
+        PlannerConfig(next_swing_travel=0.0)

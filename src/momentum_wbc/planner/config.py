@@ -82,6 +82,14 @@ class PlannerConfig:
             constant (R^2 = 0.86 sagittally, 110 steps in place and at 0.2-0.4 m/s; ``D`` the swing distance;
             docs/walking_diagnosis.md, section 12). 0 (default) is the paper's planner: 0.165 cost 7 of the
             swing-push grid's 60 cells for 2 of 16 torso cases gained.
+        next_swing_travel: bound on the next swing foot's travel [m]: the foot in stance now swings at step 2,
+            from ``p_0`` to ``p_2``, and ``|p_2 - p_0|`` along the stance foot's heading is kept within this (two
+            rows of eq 23's inequalities). Not in the paper, whose bounds are on each step alone: under 10 N forward
+            on the torso BRUCE's steps alternated long and short, and the foot that swung from behind the long step
+            had to travel 20-26 cm in 0.13-0.15 s, lifted 0.8-1.8 cm and dragged (docs/walking_diagnosis.md,
+            sections 18 and 19). ``inf`` (default): no bound. Measured, proposed, 10 N forward at 12 onsets:
+            0.20 m 9, 0.24 m 10, 0.28 m 6 of 12 against 6 without. The compiled planner kernels do not have these
+            rows: a planner with a finite bound runs the NumPy path (not yet a default, so not yet a kernel).
         weight_offset: diagonal of ``W_b``, the DCM-offset weight (section 4.1: diag(100, 100)).
         weight_step: diagonal of ``W_l``, the step-length weight (section 4.1: diag(1, 1)).
         weight_eta: ``w_eta``, the step-timing weight on ``(eta - e^{omega T_nom})^2`` (section 4.1: 0.1).
@@ -105,6 +113,7 @@ class PlannerConfig:
     leg_reach: float = math.inf
     swing_acceleration: float = math.inf
     swing_dcm_gain: float = 0.0
+    next_swing_travel: float = math.inf
     weight_offset: tuple[float, float] = (100.0, 100.0)
     weight_step: tuple[float, float] = (1.0, 1.0)
     weight_eta: float = 0.1
@@ -134,6 +143,8 @@ class PlannerConfig:
             raise InputError(f"leg_reach={self.leg_reach} but must be > 0 (inf: no hip reach bound)")
         if not (float(self.swing_acceleration) > 0.0):
             raise InputError(f"swing_acceleration={self.swing_acceleration} but must be > 0 (inf: no bound)")
+        if not (float(self.next_swing_travel) > 0.0):
+            raise InputError(f"next_swing_travel={self.next_swing_travel} but must be > 0 (inf: no bound)")
         if not (float(self.swing_speed) > 0.0):
             raise InputError(f"swing_speed={self.swing_speed} but must be > 0 (inf: no reach bound)")
         for name in ("weight_offset", "weight_step"):

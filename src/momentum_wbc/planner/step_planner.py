@@ -23,7 +23,9 @@ subject to
 The first line is eq 21 evaluated from the measured DCM: :math:`\xi(T) = p_0 + (\xi_{meas} - p_0)
 e^{\omega (T - t_0)}`, linear in :math:`\eta`. In the paper's text the DCM at the start of step :math:`k` is
 written :math:`\xi_k`; here it is substituted as :math:`p_k + b_k`. Only the current step's duration is a
-decision variable, as in eq 23: later steps use :math:`T_{nom}`.
+decision variable, as in eq 23: later steps use :math:`T_{nom}`. With ``PlannerConfig.next_swing_travel`` finite
+(not in the paper) two more rows keep :math:`|[R_0^T (p_2 - p_0)]_x| \le D`, the travel of the foot that swings
+next.
 
 Frames: inputs and outputs are in the world frame (x forward, y left, z up; only x, y are used). Internally
 the QP is written in the heading frame of the current stance foot (origin :math:`p_0`, yaw
@@ -150,10 +152,11 @@ class DCMStepPlanner:
         n_s = cfg.horizon
         self.n_var = 4 * n_s + 1
         self._i_eta = 4 * n_s
+        self._n_travel = 2 if (math.isfinite(cfg.next_swing_travel) and n_s >= 2) else 0
         self.qp = QPSolver(
             self.n_var,
             n_eq=2 * n_s,
-            n_in=4 * n_s + 2,
+            n_in=4 * n_s + 2 + self._n_travel,
             solver=cfg.solver,
             solver_options=dict(cfg.solver_options),
         )
@@ -179,7 +182,7 @@ class DCMStepPlanner:
         self._t0 = 0.0  # the time in the step of the plan being solved
         self._T_ref = float(cfg.step_duration)
         self._o_local: tuple[float, float] | None = None  # the lift-off point in the stance frame, see _reach_lags
-        self._jit = use_jit(jit)
+        self._jit = use_jit(jit) and not self._n_travel  # next_swing_travel's rows: the NumPy path only
         if self._jit:
             self._consts = _kernels.planner_constants(cfg)
             self._nom = np.zeros(7)
@@ -316,6 +319,11 @@ class DCMStepPlanner:
             x_nom[ip : ip + 2] = p_k
             x_nom[ib : ib + 2] = b_ref
             p_prev = p_k
+        if self._n_travel:  # next_swing_travel: |p_2 - p_0| along the stance heading (p_0 = 0 here)
+            r = 4 * n_s
+            G[r, 4] = 1.0
+            G[r + 1, 4] = -1.0
+            h[r] = h[r + 1] = cfg.next_swing_travel
         i_eta = self._i_eta
         P[i_eta, i_eta] = cfg.weight_eta
         q[i_eta] = -cfg.weight_eta * sigma
