@@ -555,16 +555,14 @@ def test_swing_acceleration_keeps_the_first_foothold_where_the_swing_can_still_g
 def test_next_swing_travel_bounds_the_second_footholds_distance_from_the_stance_foot():
     """``PlannerConfig.next_swing_travel``: the foot in stance now swings at step 2, from ``p_0`` to ``p_2``; with
     the bound its travel along the stance heading stays within it (the QP's own constraint), without it a fast
-    command plans 0.4 m. Yawed stance foot, so the heading frame is not the world frame. The option runs on the
-    NumPy path only (the compiled kernels do not have its rows)."""
+    command plans 0.4 m. Yawed stance foot, so the heading frame is not the world frame. Both paths
+    (``tests/test_jit_planner.py`` compares them with the bound too)."""
     yaw = 0.4
     c, s = np.cos(yaw), np.sin(yaw)
     kw = {"xi": [0.15 * c, 0.15 * s - 0.04], "stance_pos": [0.0, -0.07], "stance_yaw": yaw, "stance_side": "right",
           "t0": 0.05, "command": (0.3, 0.0, 0.0)}  # fmt: skip
     free = DCMStepPlanner(PlannerConfig()).plan(**kw)
-    bounded_planner = DCMStepPlanner(PlannerConfig(next_swing_travel=0.12), jit=True)
-    assert not bounded_planner._jit
-    bounded = bounded_planner.plan(**kw)
+    bounded = DCMStepPlanner(PlannerConfig(next_swing_travel=0.12)).plan(**kw)
     assert free.found and bounded.found
 
     def travel(plan):

@@ -298,7 +298,9 @@ class ControllerConfig:
         planner: planner configuration. Default: the paper's (section 4.1) except what BRUCE's legs allow,
             measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18), the leg
             reach ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s. (A
-            wider ``step_y_max = 0.28`` cost 2 cm boards 6/10 -> 1/10 and torso cases.)
+            wider ``step_y_max = 0.28`` cost 2 cm boards 6/10 -> 1/10 and torso cases.) And the next swing foot's
+            travel ``next_swing_travel = 0.24`` m (eighth session: 10 N forward on the torso at 12 onsets,
+            proposed, 6 -> 10 of 12; docs/walking_diagnosis.md, section 19).
         drift: the DCM-drift estimate given to the planner (:mod:`momentum_wbc.planner.drift`): the planner
             sees ``xi + u`` with ``u`` the per-step mean of the DCM motion eq 20 does not explain (a constant
             external force, the legs' swing moment), in every mode. Not in the paper (issue #12's lever
@@ -419,7 +421,9 @@ class ControllerConfig:
             w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )
     )
-    planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0))
+    planner: PlannerConfig = field(
+        default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0, next_swing_travel=0.24)
+    )
     drift: DCMDriftConfig = field(default_factory=lambda: DCMDriftConfig(limit=0.02))
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))
     com_observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=20.0))

@@ -164,6 +164,7 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         step_y_min=min(pl.step_y_min * lam, width),
         step_y_max=max(pl.step_y_max * lam, width),
         leg_reach=pl.leg_reach * lam,
+        next_swing_travel=pl.next_swing_travel * lam,
         swing_speed=pl.swing_speed * sv,
     )
     swing = dataclasses.replace(
@@ -240,9 +241,11 @@ def timed_start(config: ControllerConfig) -> ControllerConfig:
     The eighth session made the DCM start the default on BRUCE (``start_dcm_tolerance`` 5 mm with
     ``start_shift_feedforward``: the first foot lifts off when the DCM reaches the shift target;
     docs/walking_diagnosis.md, section 19). It was measured on BRUCE only, so G1 and Talos keep the rule their
-    batteries were measured with.
+    batteries were measured with; and likewise no bound on the next swing foot's travel
+    (``PlannerConfig.next_swing_travel``, BRUCE 0.24 m since the same session).
     """
-    return dataclasses.replace(config, start_dcm_tolerance=math.inf, start_shift_feedforward=False)
+    return dataclasses.replace(config, start_dcm_tolerance=math.inf, start_shift_feedforward=False,
+                               planner=dataclasses.replace(config.planner, next_swing_travel=math.inf))  # fmt: skip
 
 
 def _g1(robot) -> ControllerConfig:

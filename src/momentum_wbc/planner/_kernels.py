@@ -54,6 +54,7 @@ def planner_constants(cfg) -> np.ndarray:
             cfg.weight_step[1],
             cfg.weight_eta,
             cfg.t_max,
+            cfg.next_swing_travel,
         ],
         dtype=float,
     )
@@ -212,8 +213,14 @@ def build_qp(cfg, vx, vy, yaw_rate, stance_right, P, q, A, b, G, h, x_nom, rel_y
     i_eta = 4 * n_s
     P[i_eta, i_eta] = cfg[13]
     q[i_eta] = -cfg[13] * sigma
-    G[4 * n_s, i_eta] = 1.0
-    G[4 * n_s + 1, i_eta] = -1.0
+    n_rows = G.shape[0]
+    if n_rows > 4 * n_s + 2:  # PlannerConfig.next_swing_travel: |p_2 - p_0| along the stance heading
+        G[4 * n_s, 4] = 1.0
+        G[4 * n_s + 1, 4] = -1.0
+        h[4 * n_s] = cfg[15]
+        h[4 * n_s + 1] = cfg[15]
+    G[n_rows - 2, i_eta] = 1.0  # the timing rows are the last two (plan_inputs writes h[-2:])
+    G[n_rows - 1, i_eta] = -1.0
     x_nom[i_eta] = sigma
 
 

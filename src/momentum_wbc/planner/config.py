@@ -88,8 +88,7 @@ class PlannerConfig:
             on the torso BRUCE's steps alternated long and short, and the foot that swung from behind the long step
             had to travel 20-26 cm in 0.13-0.15 s, lifted 0.8-1.8 cm and dragged (docs/walking_diagnosis.md,
             sections 18 and 19). ``inf`` (default): no bound. Measured, proposed, 10 N forward at 12 onsets:
-            0.20 m 9, 0.24 m 10, 0.28 m 6 of 12 against 6 without. The compiled planner kernels do not have these
-            rows: a planner with a finite bound runs the NumPy path (not yet a default, so not yet a kernel).
+            0.20 m 9, 0.24 m 10, 0.28 m 6 of 12 against 6 without (NumPy path; the kernels have the rows too).
         weight_offset: diagonal of ``W_b``, the DCM-offset weight (section 4.1: diag(100, 100)).
         weight_step: diagonal of ``W_l``, the step-length weight (section 4.1: diag(1, 1)).
         weight_eta: ``w_eta``, the step-timing weight on ``(eta - e^{omega T_nom})^2`` (section 4.1: 0.1).

@@ -182,7 +182,7 @@ class DCMStepPlanner:
         self._t0 = 0.0  # the time in the step of the plan being solved
         self._T_ref = float(cfg.step_duration)
         self._o_local: tuple[float, float] | None = None  # the lift-off point in the stance frame, see _reach_lags
-        self._jit = use_jit(jit) and not self._n_travel  # next_swing_travel's rows: the NumPy path only
+        self._jit = use_jit(jit)
         if self._jit:
             self._consts = _kernels.planner_constants(cfg)
             self._nom = np.zeros(7)
