@@ -618,14 +618,7 @@ def test_stepping_in_place_stays_near_its_start_with_the_path_p_term():
     the velocity and path integrals learn the gait's forward bias (0.1-0.13 m/s) over about 2 s, and without
     the term the robot marches 13.4 cm away by 2.5 s; with it 9.3 cm at 1.58 s (docs/walking_diagnosis.md,
     section 14). Bound: 11 cm."""
-    cfg = scenario_defaults("walk", controller="proposed", duration=4.5, command=(0.0, 0.0, 0.0), command_ramp=0.0,
-                            controller_config=ControllerConfig(path_proportional_gain=2.5))  # fmt: skip
-    res = run_scenario(cfg)
-    assert not res.summary["fell"]
-    log = res.log
-    walk = log["t"] >= cfg.walk_start
-    com = log["com"][walk, :2]
-    excursion = float(np.linalg.norm(com - com[0], axis=1).max())
+    excursion, _ = _walk_in_place(ControllerConfig(path_proportional_gain=2.5), duration=4.5)
     assert excursion < 0.11, excursion
 
 
