@@ -70,9 +70,9 @@ def _random_command(rng):
     return tuple(float(v) for v in rng.normal(0.0, [0.2, 0.1, 0.4]))
 
 
-@pytest.mark.parametrize("travel", [math.inf, 0.2])
+@pytest.mark.parametrize(("travel", "slope"), [(math.inf, 0.0), (0.2, 0.0), (0.24, 0.8)])
 @pytest.mark.parametrize("horizon", [1, 2, 3, 4, 5])
-def test_plans_and_qp_data_equal_numpy(horizon, travel):
+def test_plans_and_qp_data_equal_numpy(horizon, travel, slope):
     """QP data and plan glue to 1e-12; the end-to-end plans (each path solving its own QP) to DAQP's precision.
 
     ``fed`` (compiled) receives the reference's QP solution instead of solving: its plans test the glue alone.
@@ -81,7 +81,9 @@ def test_plans_and_qp_data_equal_numpy(horizon, travel):
     problems, where the reference itself is that far from quadprog/proxqp: those are compared to 1e-7.
     """
     rng = np.random.default_rng(horizon)
-    cfg = PlannerConfig(horizon=horizon, next_swing_travel=travel)  # 0.2: two more rows for N_s >= 2
+    # travel 0.2: two more rows for N_s >= 2; slope 0.8: two more rows per step (the controller's bounds)
+    cfg = PlannerConfig(horizon=horizon, next_swing_travel=travel, step_y_slope=slope,
+                        step_y_max=0.24 if slope else 0.20)  # fmt: skip
     fast, ref = _pair_planners(cfg)
     fed = DCMStepPlanner(cfg, jit=True)
     fed.qp.solve = lambda: dataclasses.replace(ref.qp.last_result, x=ref.qp.last_result.x.copy())

@@ -573,3 +573,35 @@ def test_next_swing_travel_bounds_the_second_footholds_distance_from_the_stance_
     assert abs(travel(bounded)) <= 0.12 + 1e-6
     with pytest.raises(InputError):
         PlannerConfig(next_swing_travel=0.0)
+
+
+def test_step_y_slope_cuts_the_outer_corners_of_the_step_box():
+    """``PlannerConfig.step_y_slope``: a DCM far ahead and far out asks for a long and wide step; with the slope
+    the step stays inside ``|l_y| <= step_y_max - s |l_x|`` on its outward side (the QP's own rows), without it
+    the plan takes the box's corner. Yawed stance foot, left and right landings (the outward sign), both paths
+    (``tests/test_jit_planner.py`` compares them with the rows)."""
+    yaw = -0.3
+    c, s = np.cos(yaw), np.sin(yaw)
+    for side, sy in (("right", 1.0), ("left", -1.0)):
+        p0 = np.array([0.1, -0.07 * sy])
+        local = np.array([0.25, 0.25 * sy])  # DCM 0.25 m ahead and 0.25 m out, in the stance heading frame
+        xi = p0 + np.array([c * local[0] - s * local[1], s * local[0] + c * local[1]])
+        kw = {"xi": xi, "stance_pos": p0, "stance_yaw": yaw, "stance_side": side, "t0": 0.05,
+              "command": (0.2, 0.0, 0.0)}  # fmt: skip
+        box = DCMStepPlanner(PlannerConfig(step_y_max=0.24)).plan(**kw)
+        cut = DCMStepPlanner(PlannerConfig(step_y_max=0.24, step_y_slope=0.8)).plan(**kw)
+        assert box.found and cut.found
+
+        def step(plan, p0=p0, sy=sy):
+            d = plan.footholds[0] - p0
+            return float(c * d[0] + s * d[1]), float(sy * (-s * d[0] + c * d[1]))
+
+        bx, by = step(box)
+        cx, cy = step(cut)
+        assert bx > 0.19 and by > 0.23  # the corner (0.2, 0.24)
+        assert cy <= 0.24 - 0.8 * abs(cx) + 1e-6
+        assert cx > 0.05 and cy > 0.04  # still a step forward and out, inside the cut box
+    with pytest.raises(InputError, match="step_y_slope"):
+        PlannerConfig(step_y_slope=-0.1)
+    with pytest.raises(InputError, match="step_y_slope"):
+        PlannerConfig(step_y_max=0.24, step_y_slope=1.2)  # 0.24 - 1.2 * 0.2 < step_y_min

@@ -89,6 +89,9 @@ def test_g1_config_is_scaled(g1):
     assert cfg.touchdown_min_points == 3
     assert cfg.observer.bandwidth == pytest.approx(150.0 / s.tau)
     base = ControllerConfig()
+    # the step box G1 was measured with (BRUCE's ninth-session cut, wider box is not applied to it)
+    assert base.planner.step_y_slope > 0.0 and cfg.planner.step_y_slope == 0.0
+    assert cfg.planner.step_y_max == pytest.approx(max(0.20 * s.lam, s.stance_width))
     assert cfg.drift.limit == pytest.approx(base.drift.limit * s.lam)  # a length: the DCM shift's bound
     assert cfg.drift.min_step_time == pytest.approx(base.drift.min_step_time * s.tau)
     # a duration; on by default for G1's four-corner soles (touchdown on 3), off for BRUCE's line feet

@@ -74,6 +74,7 @@ def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     from momentum_wbc.planner.trim import GaitTrim
     from momentum_wbc.tuning import (
         SIX_DOF_SWING_ROWS,
+        box_step_region,
         controller_config_for,
         robot_scale,
         scaled_controller_config,
@@ -89,12 +90,16 @@ def test_talos_config_is_scaled_with_a_width_scaled_weight_shift(talos, g1):
     # eq 22's nominal DCM offset w / (1 + sigma): proportional to the stance width at equal omega T
     assert cfg.start_shift_offset == pytest.approx(base.start_shift_offset * s.stance_width / base.planner.stance_width)
     # the only differences from the generic scaling: the offset, the torque limits in the QP and the timed
-    # lift-off it was measured with (the DCM start of the eighth session is BRUCE's)
+    # lift-off and step box it was measured with (the DCM start of the eighth session and the cut, wider box of
+    # the ninth are BRUCE's)
     generic = scaled_controller_config(talos)
     assert cfg.wbc.torque_limit_margin == 0.1 and generic.wbc.torque_limit_margin is None
     assert math.isinf(cfg.start_dcm_tolerance) and not cfg.start_shift_feedforward
     wbc = dataclasses.replace(generic.wbc, torque_limit_margin=cfg.wbc.torque_limit_margin)
-    expected = timed_start(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))
+    expected = box_step_region(
+        talos, timed_start(dataclasses.replace(generic, start_shift_offset=cfg.start_shift_offset, wbc=wbc))
+    )
+    assert cfg.planner.step_y_slope == 0.0 and cfg.planner.step_y_max == pytest.approx(0.20 * s.lam)
     assert repr(cfg) == repr(expected)
     assert cfg.gait_trim == GaitTrim()  # BRUCE's trim is not scaled onto another robot
     # G1 keeps the lam-scaled offset it was measured with

@@ -297,10 +297,17 @@ class ControllerConfig:
             section 15).
         planner: planner configuration. Default: the paper's (section 4.1) except what BRUCE's legs allow,
             measured on model 0.2.0 (docs/walking_diagnosis.md, section 13): ``t_min = 0.15`` s (paper 0.18), the leg
-            reach ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s. (A
-            wider ``step_y_max = 0.28`` cost 2 cm boards 6/10 -> 1/10 and torso cases.) And the next swing foot's
-            travel ``next_swing_travel = 0.24`` m (eighth session: 10 N forward on the torso at 12 onsets,
-            proposed, 6 -> 10 of 12; docs/walking_diagnosis.md, section 19).
+            reach ``leg_reach = 0.14`` m around the swing hip at touchdown, and ``swing_speed = 2.0`` m/s. And the
+            next swing foot's travel ``next_swing_travel = 0.24`` m (eighth session: 10 N forward on the torso
+            at 12 onsets, proposed, 6 -> 10 of 12; docs/walking_diagnosis.md, section 19). And the step region:
+            ``step_y_max = 0.24`` m (BRUCE's controller: 0.20) with its outer corners cut,
+            ``step_y_slope = 0.8`` (the outward width at most ``0.24 - 0.8 |l_x|``: 0.20 m at 5 cm forward,
+            0.08 m at the 0.20 m sagittal limit). The box's corner let a recovery step go 0.2 m forward and
+            0.18-0.2 m out at ``t_min``; those landed 2.8 cm off (median) and were followed by a step of no
+            length. Torso pushes at 24 onsets (10 N forward / backward 0.7 s, 8 N left / right 0.5 s), proposed,
+            75 -> 95 of 96 walked (ninth session, docs/walking_diagnosis.md, section 20; the box at 0.24 alone
+            78, at 0.20 with the cut 90; a wider box without the cut, ``step_y_max = 0.28``, cost 2 cm boards
+            6/10 -> 1/10 in section 13).
         drift: the DCM-drift estimate given to the planner (:mod:`momentum_wbc.planner.drift`): the planner
             sees ``xi + u`` with ``u`` the per-step mean of the DCM motion eq 20 does not explain (a constant
             external force, the legs' swing moment), in every mode. Not in the paper (issue #12's lever
@@ -422,7 +429,9 @@ class ControllerConfig:
         )
     )
     planner: PlannerConfig = field(
-        default_factory=lambda: PlannerConfig(t_min=0.15, leg_reach=0.14, swing_speed=2.0, next_swing_travel=0.24)
+        default_factory=lambda: PlannerConfig(
+            t_min=0.15, leg_reach=0.14, swing_speed=2.0, next_swing_travel=0.24, step_y_max=0.24, step_y_slope=0.8
+        )
     )
     drift: DCMDriftConfig = field(default_factory=lambda: DCMDriftConfig(limit=0.02))
     observer: ObserverConfig = field(default_factory=lambda: ObserverConfig(bandwidth=150.0))

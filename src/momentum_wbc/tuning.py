@@ -248,13 +248,25 @@ def timed_start(config: ControllerConfig) -> ControllerConfig:
                                planner=dataclasses.replace(config.planner, next_swing_travel=math.inf))  # fmt: skip
 
 
+def box_step_region(robot, config: ControllerConfig) -> ControllerConfig:
+    """``config`` with the step region before the ninth session: BRUCE's box, ``step_y_max`` 0.20 m times lam.
+
+    The ninth session widened BRUCE's lateral limit to 0.24 m and cut the box's outer corners
+    (``PlannerConfig.step_y_slope`` 0.8; docs/walking_diagnosis.md, section 20). It was measured on BRUCE only,
+    so G1 and Talos keep the box their batteries were measured with.
+    """
+    s = robot_scale(robot)
+    planner = dataclasses.replace(config.planner, step_y_max=max(0.20 * s.lam, s.stance_width), step_y_slope=0.0)
+    return dataclasses.replace(config, planner=planner)
+
+
 def _g1(robot) -> ControllerConfig:
     """Unitree G1: BRUCE's settings scaled by the model (lam 1.87, tau 1.37, mu 7.49: docs/robots.md).
 
-    With :func:`sixth_session_compensation` (the seventh session's observer use loses G1 cells) and
-    :func:`timed_start`.
+    With :func:`sixth_session_compensation` (the seventh session's observer use loses G1 cells),
+    :func:`timed_start` and :func:`box_step_region`.
     """
-    return timed_start(sixth_session_compensation(scaled_controller_config(robot)))
+    return box_step_region(robot, timed_start(sixth_session_compensation(scaled_controller_config(robot))))
 
 
 def width_scaled_start_shift(robot, config: ControllerConfig, base: ControllerConfig | None = None) -> ControllerConfig:
@@ -296,7 +308,7 @@ def _talos(robot) -> ControllerConfig:
     cells 4 -> 3 of 4) and on BRUCE none of proposed's (docs/wbc.md), so they keep it off (it costs about 1.5
     times the WBC solve).
     """
-    cfg = timed_start(width_scaled_start_shift(robot, scaled_controller_config(robot)))
+    cfg = box_step_region(robot, timed_start(width_scaled_start_shift(robot, scaled_controller_config(robot))))
     return dataclasses.replace(cfg, wbc=dataclasses.replace(cfg.wbc, torque_limit_margin=0.1))
 
 

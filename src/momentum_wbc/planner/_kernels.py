@@ -8,7 +8,7 @@ Layouts:
 
 * ``cfg`` (planner constants, :func:`planner_constants`): ``step_duration, t_min, step_x_min, step_x_max,
   stance_width, step_y_min, step_y_max, max_yaw_step, omega, W_b[0], W_b[1], W_l[0], W_l[1], w_eta,
-  t_max``.
+  t_max, next_swing_travel, step_y_slope``.
 * ``nom`` (:func:`build_qp` output, the fields of :class:`~momentum_wbc.planner.lipm.NominalStep`):
   ``duration, length, width, drift, yaw_step, omega, sigma``.
 * swing state ``seg`` (4 x 14): one row per polynomial coordinate, rows ``x, y`` (horizontal segment),
@@ -55,6 +55,7 @@ def planner_constants(cfg) -> np.ndarray:
             cfg.weight_eta,
             cfg.t_max,
             cfg.next_swing_travel,
+            cfg.step_y_slope,
         ],
         dtype=float,
     )
@@ -214,11 +215,31 @@ def build_qp(cfg, vx, vy, yaw_rate, stance_right, P, q, A, b, G, h, x_nom, rel_y
     P[i_eta, i_eta] = cfg[13]
     q[i_eta] = -cfg[13] * sigma
     n_rows = G.shape[0]
-    if n_rows > 4 * n_s + 2:  # PlannerConfig.next_swing_travel: |p_2 - p_0| along the stance heading
-        G[4 * n_s, 4] = 1.0
-        G[4 * n_s + 1, 4] = -1.0
-        h[4 * n_s] = cfg[15]
-        h[4 * n_s + 1] = cfg[15]
+    r = 4 * n_s
+    if math.isfinite(cfg[15]) and n_s >= 2:  # PlannerConfig.next_swing_travel: |p_2 - p_0| along the heading
+        G[r, 4] = 1.0
+        G[r + 1, 4] = -1.0
+        h[r] = cfg[15]
+        h[r + 1] = cfg[15]
+        r += 2
+    slope = cfg[16]
+    if slope > 0.0:  # PlannerConfig.step_y_slope: +-s l_x + sigma_k l_y <= y_max, l = R_{k-1}^T (p_k - p_{k-1})
+        for k in range(1, n_s + 1):
+            landing_left = stance_right if k % 2 == 1 else not stance_right
+            sy = 1.0 if landing_left else -1.0
+            cp, sp = math.cos((k - 1) * yaw_step), math.sin((k - 1) * yaw_step)
+            ip = 4 * (k - 1)
+            for j in range(2):
+                sx = slope if j == 0 else -slope
+                gx = sx * cp - sy * sp
+                gy = sx * sp + sy * cp
+                row = r + 2 * (k - 1) + j
+                G[row, ip] = gx
+                G[row, ip + 1] = gy
+                if k > 1:
+                    G[row, ip - 4] = -gx
+                    G[row, ip - 3] = -gy
+                h[row] = y_max
     G[n_rows - 2, i_eta] = 1.0  # the timing rows are the last two (plan_inputs writes h[-2:])
     G[n_rows - 1, i_eta] = -1.0
     x_nom[i_eta] = sigma

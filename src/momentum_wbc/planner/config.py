@@ -46,6 +46,12 @@ class PlannerConfig:
         step_x_max: upper sagittal step limit ``l_max,x`` (BRUCE: 0.20).
         step_y_min: smallest lateral separation ``l_min,y`` of a left-landing step (BRUCE: 0.04).
         step_y_max: largest lateral separation ``l_max,y`` of a left-landing step (BRUCE: 0.20).
+        step_y_slope: the outward lateral limit falls with the sagittal step: ``|l_y| <= step_y_max -
+            step_y_slope |l_x|`` on the outward side of every step (two rows per step of eq 23), so that the
+            step region is the box cut at its two outer corners. Not in the paper (0, the default: the box).
+            A leg that must reach far forward *and* far out in one short step does not land where planned:
+            BRUCE's controller default is 0.8 with ``step_y_max = 0.24`` (docs/walking_diagnosis.md, section
+            20). Must leave ``step_y_max - step_y_slope * max(step_x_max, -step_x_min) >= step_y_min``.
         max_yaw_step: largest heading change per step from a yaw-rate command [rad].
         swing_speed: the swing foot's reach: when the controller gives the planner the swing foot's lift-off
             position (:meth:`DCMStepPlanner.set_swing_origin`), the first foothold is kept within
@@ -107,6 +113,7 @@ class PlannerConfig:
     step_x_max: float = 0.20
     step_y_min: float = 0.04
     step_y_max: float = 0.20
+    step_y_slope: float = 0.0
     max_yaw_step: float = 0.25
     swing_speed: float = 1.2
     leg_reach: float = math.inf
@@ -133,6 +140,14 @@ class PlannerConfig:
             raise InputError(f"step_x_max={self.step_x_max} but must be > step_x_min={self.step_x_min}")
         if not 0.0 <= _finite("step_y_min", self.step_y_min) < _finite("step_y_max", self.step_y_max):
             raise InputError(f"step_y_min={self.step_y_min}, step_y_max={self.step_y_max} but need 0 <= min < max")
+        x_reach = max(self.step_x_max, -self.step_x_min)
+        if _finite("step_y_slope", self.step_y_slope) < 0.0 or (
+            self.step_y_max - self.step_y_slope * x_reach < self.step_y_min
+        ):
+            raise InputError(
+                f"step_y_slope={self.step_y_slope} but must be >= 0 and leave step_y_max - slope * "
+                f"{x_reach:g} >= step_y_min={self.step_y_min} (the outward limit at the sagittal limits)"
+            )
         if not self.step_y_min <= _finite("stance_width", self.stance_width) <= self.step_y_max:
             raise InputError(f"stance_width={self.stance_width} but must lie in [step_y_min, step_y_max]")
         if not self.step_x_min <= 0.0 <= self.step_x_max:

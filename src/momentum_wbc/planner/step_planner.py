@@ -25,7 +25,9 @@ e^{\omega (T - t_0)}`, linear in :math:`\eta`. In the paper's text the DCM at th
 written :math:`\xi_k`; here it is substituted as :math:`p_k + b_k`. Only the current step's duration is a
 decision variable, as in eq 23: later steps use :math:`T_{nom}`. With ``PlannerConfig.next_swing_travel`` finite
 (not in the paper) two more rows keep :math:`|[R_0^T (p_2 - p_0)]_x| \le D`, the travel of the foot that swings
-next.
+next. With ``PlannerConfig.step_y_slope`` :math:`s > 0` (not in the paper) two rows per step cut the kinematic
+box at its outer corners: :math:`\pm s\,[R_{k-1}^T l_k]_x + \sigma_k [R_{k-1}^T l_k]_y \le l_{max,y}`, with
+:math:`\sigma_k` the outward sign of step :math:`k`'s landing foot.
 
 Frames: inputs and outputs are in the world frame (x forward, y left, z up; only x, y are used). Internally
 the QP is written in the heading frame of the current stance foot (origin :math:`p_0`, yaw
@@ -153,10 +155,11 @@ class DCMStepPlanner:
         self.n_var = 4 * n_s + 1
         self._i_eta = 4 * n_s
         self._n_travel = 2 if (math.isfinite(cfg.next_swing_travel) and n_s >= 2) else 0
+        self._n_slope = 2 * n_s if cfg.step_y_slope > 0.0 else 0
         self.qp = QPSolver(
             self.n_var,
             n_eq=2 * n_s,
-            n_in=4 * n_s + 2 + self._n_travel,
+            n_in=4 * n_s + 2 + self._n_travel + self._n_slope,
             solver=cfg.solver,
             solver_options=dict(cfg.solver_options),
         )
@@ -324,6 +327,18 @@ class DCMStepPlanner:
             G[r, 4] = 1.0
             G[r + 1, 4] = -1.0
             h[r] = h[r + 1] = cfg.next_swing_travel
+        if self._n_slope:  # step_y_slope: +-s [R^T l_k]_x + sigma_k [R^T l_k]_y <= step_y_max (outward corners)
+            r = 4 * n_s + self._n_travel
+            for k in range(1, n_s + 1):
+                sy = 1.0 if sides[k - 1] == "left" else -1.0
+                rot_prev = _rot((k - 1) * nom.yaw_step)
+                ip, ip_prev = 4 * (k - 1), 4 * (k - 2)
+                for j, sx in enumerate((1.0, -1.0)):
+                    row = np.array([sx * cfg.step_y_slope, sy]) @ rot_prev.T
+                    G[r + 2 * (k - 1) + j, ip : ip + 2] = row
+                    if k > 1:
+                        G[r + 2 * (k - 1) + j, ip_prev : ip_prev + 2] = -row
+                    h[r + 2 * (k - 1) + j] = cfg.step_y_max
         i_eta = self._i_eta
         P[i_eta, i_eta] = cfg.weight_eta
         q[i_eta] = -cfg.weight_eta * sigma
