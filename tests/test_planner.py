@@ -605,3 +605,19 @@ def test_step_y_slope_cuts_the_outer_corners_of_the_step_box():
         PlannerConfig(step_y_slope=-0.1)
     with pytest.raises(InputError, match="step_y_slope"):
         PlannerConfig(step_y_max=0.24, step_y_slope=1.2)  # 0.24 - 1.2 * 0.2 < step_y_min
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_step_y_slope_stays_feasible_when_the_swing_reach_leaves_only_a_cut_corner(jit):
+    """The first step's box is cut by the swing reach; where what is left lies wholly beyond the corner rows
+    (the swing foot lifted off far forward and out), the rows give way to the nearest point of that box instead
+    of making eq 23 infeasible (the QP fell back to its previous solution 3 times in 1400 solves before)."""
+    cfg = PlannerConfig(t_min=0.15, step_y_max=0.24, step_y_slope=0.8, swing_speed=0.2)
+    planner = DCMStepPlanner(cfg, jit=jit)
+    p0 = np.array([0.0, 0.07])  # left stance, the right foot lands: outward is -y
+    planner.set_swing_origin(p0 + np.array([0.19, -0.19]))  # reach 0.2 m/s * 0.24 s = 4.8 cm around it
+    plan = planner.plan(p0 + np.array([0.2, -0.1]), p0, 0.0, "left", 0.05, (0.2, 0.0, 0.0))
+    assert plan.found
+    d = plan.footholds[0] - p0
+    assert d[0] >= 0.19 - 0.048 - 1e-6 and -d[1] >= 0.19 - 0.048 - 1e-6  # inside the reach box
+    assert planner.qp.n_failures == 0

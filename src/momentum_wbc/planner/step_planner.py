@@ -581,6 +581,11 @@ class DCMStepPlanner:
             y_lo, y_hi = _cut(y_lo, y_hi, hy - r_leg, hy + r_leg)
         h = self.qp.h
         h[0], h[1], h[2], h[3] = x_hi, y_hi, -x_lo, -y_lo
+        if self._n_slope:  # step_y_slope: the first step's corner rows stay feasible in the box the reaches cut
+            x_near = 0.0 if x_lo <= 0.0 <= x_hi else min(abs(x_lo), abs(x_hi))
+            out_lo = y_lo if self._sides[0] == "left" else -y_hi  # the box's least outward width
+            r = 4 * self.horizon + self._n_travel
+            h[r] = h[r + 1] = max(self.config.step_y_max, self.config.step_y_slope * x_near + out_lo)
         # The swing leg's push on the DCM (config.swing_dcm_gain): (1 - kappa) p_1 + b_1 - b_0 eta = -kappa o.
         kappa = self.config.swing_dcm_gain
         A, b = self.qp.A, self.qp.b
