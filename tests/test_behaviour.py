@@ -376,9 +376,9 @@ def test_touchdown_impacts_do_not_reach_the_com_task():
     assert np.percentile(applied, 99) < 8.0 and max(applied) < 12.0  # ... and kept out of the CoM task
 
 
-def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0, force=(6.0, 0.0, 0.0), duration=4.0):
-    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso (``force``) from ``onset`` for 0.7 s,
-    ``duration`` s in all.
+def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0, force=(6.0, 0.0, 0.0), duration=4.0, push_time=0.7):
+    """A user's loop: walk 0.2 m/s from 0.5 s, 6 N forward on the torso (``force``) from ``onset`` for
+    ``push_time`` (0.7 s), ``duration`` s in all.
 
     Yields ``(t, info)`` after each control step, before the plant steps (the caller may stop early).
     """
@@ -388,7 +388,7 @@ def _walk_under_6N_forward_torso_push(robot, ctl, onset=2.0, force=(6.0, 0.0, 0.
         t = plant.time
         if t >= 0.5:
             ctl.start_walking(t)
-        if onset <= t < onset + 0.7:
+        if onset <= t < onset + push_time:
             plant.set_push(plant.base_body_id, np.array(force, dtype=float))
         else:
             plant.clear_push()
@@ -509,12 +509,48 @@ ONSETS_10N = (2.0, 2.06, 2.12, 2.18, 2.24, 2.30)
 def test_proposed_walks_on_after_10N_forward_on_the_torso():
     """10 N forward on the torso for 0.7 s while walking 0.2 m/s (issue 12), six onsets over a stride. The
     planner leans into the CoM-wrench observer's force along the heading (``force_feedforward``) and the CoM
-    task compensates it (``stance_compensation_source="com_wrench"``): measured 5 of 6 onsets walk (falls at
-    2.98 s after the 2.12 s onset); with the sixth session's settings 0 of 6 (the slow test below). Near the edge
-    one run per onset is a coin (docs/walking_diagnosis.md, section 18: 8 of 12 battery onsets), so 4 of 6 are
+    task compensates it (``stance_compensation_source="com_wrench"``); its step region has its outer corners
+    cut (``PlannerConfig.step_y_slope``, ninth session): measured 6 of 6 onsets walk. With the step box
+    without the cut 4 of 6 (the slow test below), with the sixth session's observer use 0 of 6. Over 24 onsets
+    of the battery's stride the cut walks 24 of 24 (docs/walking_diagnosis.md, section 20), so all six are
     asked."""
     walked = _walks_after_10N_forward(None, ONSETS_10N)
-    assert sum(walked) >= 4, walked
+    assert all(walked), walked
+
+
+def _box_step_region() -> ControllerConfig:
+    """The controller's defaults with the eighth session's step box (0.20 m wide, no corner cut)."""
+    import dataclasses
+
+    base = ControllerConfig()
+    return dataclasses.replace(base, planner=dataclasses.replace(base.planner, step_y_max=0.20, step_y_slope=0.0))
+
+
+@pytest.mark.slow
+def test_10N_forward_fells_proposed_at_some_onsets_in_the_uncut_step_box():
+    """The counterfactual of the test above: the step box without the corner cut (measured 4 of 6: falls at
+    2.84 s and 3.56 s after the 2.0 s and 2.24 s onsets; the long and wide recovery steps of
+    docs/walking_diagnosis.md, section 20)."""
+    walked = _walks_after_10N_forward(_box_step_region(), ONSETS_10N)
+    assert sum(walked) <= 5, walked
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_proposed_walks_on_after_8N_sideways_on_the_torso(side):
+    """8 N to the left or right on the torso for 0.5 s while walking 0.2 m/s (issue 12), three onsets in the
+    loop above. With BRUCE's 0.20 m width bound the outward steps sat on it at ``t_min`` with the DCM 8-24 cm
+    outside the new stance foot (docs/walking_diagnosis.md, section 20); the controller's 0.24 m, cut at the
+    corners, walks every onset here (and 48 of 48 battery onsets over 3.00-3.46 s). Measured with the 0.20 m
+    box: left 6 of 6, right 5 of 6 at 2.0-2.3 s (fell at 3.27 s after the 2.18 s onset)."""
+    for onset in (2.12, 2.18, 2.24):
+        robot = momentum_wbc.load_robot("bruce")
+        ctl = BipedController(robot, mode="proposed")
+        t_end = 0.0
+        for t, _ in _walk_under_6N_forward_torso_push(robot, ctl, onset, (0.0, 8.0 * side, 0.0), 4.5, 0.5):
+            t_end = t
+            if robot.com[2] < 0.3:
+                break
+        assert robot.com[2] > 0.3, f"fell at {t_end:.2f} s after the push at {onset} s"
 
 
 @pytest.mark.slow
