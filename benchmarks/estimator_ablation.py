@@ -5,7 +5,9 @@ fell on its sensors"), or a truth run with a change of the push:
 
 * sensor variants: ``ideal`` (no noise, bias, quantization or switch effects), ``nobias``, ``nogyrobias``,
   ``noaccelbias``, ``nonoise``, ``noswitch`` (ideal switches), ``nobounce``, ``bounce=S``, ``debounce=S``,
-  ``noswdelay``, ``nodelay`` (no actuation delay), ``nofixture`` (gyro bias from the in-loop standing window),
+  ``noswdelay``, ``nodelay`` (no actuation delay), ``nopredict`` (the controller is not told the delay:
+  ``ScenarioConfig.controller_knows_delay=False``, no state prediction; the behaviour before), ``nofixture``
+  (gyro bias from the in-loop standing window),
   ``noavg`` (one IMU sample per tick instead of the mean of the 1 kHz samples), ``settle=S``
   (``velocity_settle``), ``psettle=S`` (``pattern_settle``), ``kf.NAME=X`` (a ``BaseKalmanFilterConfig`` field,
   e.g. ``kf.accel_noise=0.5``);
@@ -119,6 +121,8 @@ def _config(kind: str, controller: str, seed: int, variant: str):
             kw["actuation_delay_ticks"] = 0
         elif name == "delay":
             kw["actuation_delay_ticks"] = 1
+        elif name == "nopredict":  # the controller is not told the actuation delay (no state prediction)
+            kw["controller_knows_delay"] = False
         elif name == "nofixture":
             kw["gyro_fixture_time"] = 0.0
         elif name == "noavg":

@@ -3,8 +3,11 @@
 A user's loop (``MujocoPlant`` and ``BipedController`` only, as the behaviour tests write it): walking starts at
 0.5 s; every 4-8 s a new command is drawn inside ``|vx| <= 0.3 m/s``, ``|vy| <= 0.15 m/s``, ``|yaw rate| <= 0.5
 rad/s`` (one in four is zero: stepping in place) and applied as a step (the controller's gait shapes it); every
-5-10 s a push is drawn: on the torso, forward or backward for 0.7 s or sideways for 0.5 s, or on the swing foot
-in a random horizontal direction for 0.2 s from the next lift-off, released at its touchdown. The push magnitude is
+5-10 s a push is drawn: on the torso, along the world's x for 0.7 s or its y for 0.5 s, or on the swing foot
+in a random horizontal direction for 0.2 s from the next lift-off, released at its touchdown. The torso pushes are
+in the world frame, so on a turned robot they are diagonal (seed 0's 6.5 N along x at a heading of 5.55 rad is
+4.8 N forward and 4.4 N to the left for 0.7 s): harder than issue #12's item 2, whose pushes are along the
+heading or across it. The push magnitude is
 drawn uniformly up to ``--scale`` times the issue's (torso 10 N sagittal / 8 N sideways, swing foot 10 N).
 Reported per seed: the fall time (CoM less than 0.22 m above the lowest contact point, as the scenarios), the QP
 failures, the largest ``|tau| / tau_max`` and whether every torque was finite, and the events up to the fall.

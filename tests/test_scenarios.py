@@ -89,6 +89,25 @@ def test_actuation_delay_applies_the_previous_torque(monkeypatch):
         run_scenario(scenario_defaults("walk", duration=0.01, actuation_delay_ticks=-1))
 
 
+@pytest.mark.parametrize("knows, expected", [(True, 1), (False, 0)])
+def test_the_controller_is_told_the_loops_actuation_delay(monkeypatch, knows, expected):
+    """``controller_knows_delay``: the loop's delay reaches ``ControllerConfig.actuation_delay_ticks`` (state
+    prediction), or the controller keeps its own setting (0)."""
+    from momentum_wbc.sim import scenarios as sc
+
+    seen = []
+
+    class Spy(sc.BipedController):
+        def __init__(self, robot, mode="proposed", config=None, **kw):
+            seen.append(config.actuation_delay_ticks)
+            super().__init__(robot, mode=mode, config=config, **kw)
+
+    monkeypatch.setattr(sc, "BipedController", Spy)
+    run_scenario(scenario_defaults("walk", controller="standard", duration=0.01, actuation_delay_ticks=1,
+                                   controller_knows_delay=knows))  # fmt: skip
+    assert seen == [expected]
+
+
 def test_short_swing_push_estimates_the_force():
     """A 5 N swing-foot push (sec. 4.1.1): the leg observer's swing-foot estimate tracks the applied force."""
     res = _short("swing-push", "proposed")

@@ -14,6 +14,7 @@ mujoco = pytest.importorskip("mujoco")
 
 import momentum_wbc  # noqa: E402
 from momentum_wbc import BipedController  # noqa: E402
+from momentum_wbc.exceptions import InputError  # noqa: E402
 
 
 class UserLoop:
@@ -121,3 +122,58 @@ def test_user_loop_walks_with_a_push(bruce, mode):
     assert bruce.com[2] > 0.33  # upright
     assert q[0] > 0.35  # 0.15 m/s for about 3.5 s
     assert touchdowns >= 6 and ctl.qp_failures == 0
+
+
+def _delayed_walk(bruce, ticks: int, delay: int, predict: bool):
+    """The user's loop with ``delay`` ticks from reading the state to the torque acting (a queue of torques)."""
+    cfg = momentum_wbc.ControllerConfig(actuation_delay_ticks=delay if predict else 0)
+    loop = UserLoop(bruce)
+    loop.reset(bruce.stand_configuration())
+    ctl = BipedController(bruce, mode="proposed", config=cfg)
+    queue = [np.zeros(bruce.nj)] * delay
+    predicted, measured = [], []
+    for _ in range(ticks):
+        t = loop.d.time
+        if t >= 0.5:
+            ctl.start_walking(t)
+        q, v = loop.state()
+        measured.append(v.copy())
+        tau, _, _, _ = ctl.step(t, q, v, loop.switches(), (0.15, 0.0, 0.0))
+        predicted.append(bruce.v.copy())  # the state the controller ran on
+        queue.append(tau)
+        loop.step(queue.pop(0))
+    return ctl, np.array(predicted), np.array(measured)
+
+
+def test_the_predicted_state_is_the_one_the_torque_acts_on(bruce):
+    """``actuation_delay_ticks=1`` with a torque that acts one tick late: the velocity the controller runs on
+    against MuJoCo's one tick later, while walking, compared with the measured velocity (no prediction).
+
+    Measured: joints 0.07 against 0.25 rad/s (median), base linear 0.2 against 4.7 mm/s. The base's angular
+    rate is predicted as well as the QP models its contacts: its median error is larger than the one-tick
+    change (5 against 3 mrad/s), its 90th percentile smaller (7 against 19)."""
+    ctl, pred, meas = _delayed_walk(bruce, 1000, 1, predict=True)
+    assert ctl.qp_failures == 0 and bruce.com[2] > 0.33
+
+    def errors(sl):  # the prediction at k and the state at k, each against MuJoCo at k + 1
+        err = np.linalg.norm(pred[500:-1, sl] - meas[501:, sl], axis=1)
+        hold = np.linalg.norm(meas[500:-1, sl] - meas[501:, sl], axis=1)
+        return err, hold
+
+    err, hold = errors(slice(6, None))
+    assert np.median(err) < 0.4 * np.median(hold)
+    err, hold = errors(slice(0, 3))
+    assert np.median(err) < 0.2 * np.median(hold)
+    err, hold = errors(slice(3, 6))
+    assert np.percentile(err, 90) < 0.7 * np.percentile(hold, 90)
+
+
+def test_without_delay_the_controller_runs_on_the_measured_state(bruce):
+    ctl, pred, meas = _delayed_walk(bruce, 300, 0, predict=False)
+    np.testing.assert_array_equal(pred, meas)
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "1"])
+def test_actuation_delay_ticks_is_validated(bruce, bad):
+    with pytest.raises(InputError, match="actuation_delay_ticks"):
+        BipedController(bruce, config=momentum_wbc.ControllerConfig(actuation_delay_ticks=bad))

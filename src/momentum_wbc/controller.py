@@ -327,6 +327,17 @@ class ControllerConfig:
             Butterworth, 20 rad/s: at 50 rad/s and above the compensated baseline falls on flat ground within
             3 s (touch-down transients fed back through the CoM task), at 10 and 20 rad/s it walks; we keep
             the faster of the two so the baseline is as good as we could make it.
+        actuation_delay_ticks: control ticks between the state the controller is given and the torque it returns taking
+            effect (a loop that reads, estimates, solves and sends within one tick and applies the torque at the next
+            tick's start has 1; the simulator's sensor loop, ``ScenarioConfig.actuation_delay_ticks``, has 1 with
+            ``estimator="kf"``). With ``d > 0`` the controller predicts the state the torque will act on, tick by tick
+            with a constant acceleration each: ``q_{j+1} = q_j (+) (v_j dt + a_j dt^2 / 2)``, ``v_{j+1} = v_j + a_j dt``
+            from the measured ``(q_1, v_1)``, ``a_j`` the WBC's generalized accelerations (the QP's ``nu_dot``, mapped
+            back by ``T^-1``) of the torques still pending, oldest first; every stage then runs on the predicted state.
+            The observers keep their inputs (the last tick's torque and QP forces): on the predicted state those are, to
+            first order, the ones that moved it, where on the measured state they are one tick early (their difference
+            from the torque that really acted reads as an external force). 0 (default): no prediction, the paper's loop
+            and the truth simulations'. Not in the paper (issue #14).
         stance_from_switches: while walking, a stance point whose switch does not touch gets no force in the
             WBC (``WeightedWBC.solve(contact_mask=...)``: eq 38's bounds zeroed, its stance motion task of
             eq 36 kept), so that the QP's forces, and the forces the observer takes as known (eqs 6-8),
@@ -410,6 +421,7 @@ class ControllerConfig:
     stance_touchdown_hold: float = 0.04
     swing_contact_hold: float | None = None
     stance_from_switches: bool = False
+    actuation_delay_ticks: int = 0
     force_feedforward: bool | None = None
     force_feedforward_margin: float = 0.01
     force_feedforward_limit: float = 0.15
@@ -471,6 +483,9 @@ class BipedController:
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
         if (config or ControllerConfig()).stance_compensation_source not in ("leg", "com_wrench"):
             raise InputError("stance_compensation_source must be 'leg' or 'com_wrench'")
+        delay = (config or ControllerConfig()).actuation_delay_ticks
+        if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
+            raise InputError(f"actuation_delay_ticks={delay!r} but must be an int >= 0")
         self.robot = robot
         self.mode = mode
         self.config = config or ControllerConfig()
@@ -544,6 +559,8 @@ class BipedController:
         self._cmd_heading = 0.0  # the shaped yaw-rate command integrated in time since the lift-off [rad]
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
+        # config.actuation_delay_ticks: the generalized accelerations of the torques still pending, oldest first
+        self._pending_acc = [np.zeros(robot.nv) for _ in range(int(self.config.actuation_delay_ticks))]
         self._initialized = False
         self._shift: tuple[float, np.ndarray, np.ndarray] | None = None  # (start time, from, to) of the weight shift
         self._shift_dir = (0.0, 0.0)  # unit vector from the first stance foot to the other foot (world x, y)
@@ -1088,6 +1105,16 @@ class BipedController:
             com_ref.vel, com_ref.acc = vel, acc
         return np.ones(robot.n_points, dtype=bool), com_ref, 0
 
+    def _predict_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``config.actuation_delay_ticks``: the state after the pending torques' ticks (constant acceleration each)."""
+        dt = self.config.dt
+        dq = np.zeros_like(v)
+        v_pred = v.copy()
+        for acc in self._pending_acc:  # oldest first: its tick comes first
+            dq += dt * v_pred + (0.5 * dt * dt) * acc
+            v_pred += dt * acc
+        return self.robot.integrate(q, dq), v_pred
+
     def _observe(self, t: float, stance_mask: np.ndarray, contacts: np.ndarray):
         """Observer stage (eqs 6-17): ``(tau_ext_stance, tau_ext_swing, info)`` for the WBC, by mode.
 
@@ -1146,6 +1173,8 @@ class BipedController:
             t = as_scalar(t, "t", "time in [s]")
         elif not math.isfinite(t):
             raise InputError(f"t={t!r} but should be a finite time in [s]")
+        if self._pending_acc:  # config.actuation_delay_ticks: the state the torque will act on
+            q, v = self._predict_state(*robot.check_state(q, v))
         robot.update(q, v)
         contacts = np.asarray(contacts, dtype=bool)
         if contacts.shape != (robot.n_points,):
@@ -1212,6 +1241,10 @@ class BipedController:
         qd_des, q_des, tau = self._joint_command(sol)
         self._tau_prev = tau.copy()
         self._forces_prev = sol.forces.copy()
+        if self._pending_acc:  # this torque's acceleration, in Pinocchio coordinates: v_dot = T^-1 (nu_dot - Tdot v)
+            acc = self._pending_acc.pop(0)
+            np.matmul(robot.T_inv, sol.nu_dot - robot.Tdot @ robot.v, out=acc)
+            self._pending_acc.append(acc)
         self.ticks += 1
         t_end = time.perf_counter()
         info = {

@@ -96,6 +96,7 @@ class RobotModel(Protocol):
         com, vcom: CoM position and velocity in the world [m], [m/s].
         hg: centroidal momentum [linear; angular about the CoM] in world axes (6).
         T, T_inv: CoM-coordinate transform of eq 3, ``nu = T v``, and its inverse.
+        Tdot: its time derivative ``dT/dt`` (so that ``v_dot = T^-1 (nu_dot - dT/dt v)``).
         nu: CoM-coordinate velocity ``T v``.
         M_c, C_c: mass and Coriolis matrices in CoM coordinates (eq 4): ``M_c = T^-T M T^-1``.
         h_c: ``C_c nu + G_c`` in CoM coordinates, with ``G_c = [m g_vec, 0, 0]`` (eq 4).
@@ -112,6 +113,10 @@ class RobotModel(Protocol):
     nv: int
     nj: int
     mass: float
+
+    def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """The configuration reached from ``q`` along the velocity-space displacement ``dv`` (nv): ``q (+) dv``."""
+        ...
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute every quantity at state (q, v)."""

@@ -540,6 +540,13 @@ class PinocchioRobot:
         d = self.point_drift_c if com_coordinates else self.point_drift
         return J[mask].reshape(-1, self.nv), d[mask].reshape(-1)
 
+    def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """``q (+) dv`` on the configuration manifold (``pinocchio.integrate``).
+
+        The base moves along the twist ``dv[:6]`` (its own frame), the joints by ``dv[6:]``.
+        """
+        return pin.integrate(self.model, q, dv)
+
     def neutral(self) -> np.ndarray:
         """Configuration at the nominal stand: base at the origin, legs at ``config.stand_posture``."""
         q = pin.neutral(self.model)

@@ -106,6 +106,9 @@ class ScenarioConfig:
         actuation_delay_ticks: control ticks from sensing to torque: the torque computed from the readings of
             tick ``k`` is applied over tick ``k + delay`` (the previous torque held meanwhile). None: 1 with
             ``"kf"`` (the sensor model of docs/estimation.md: read, estimate, solve, send in one tick), 0 on truth.
+        controller_knows_delay: the controller is told the loop's delay (``ControllerConfig.actuation_delay_ticks``
+            set to it, which predicts the state the torque acts on), as whoever builds a loop would configure the
+            controller for it. False: the controller's own setting (the behaviour before; issue #14's baseline).
         gyro_fixture_time: for ``"kf"``: the gyro bias is calibrated before the run from this long of 1 kHz IMU
             samples of the robot held still in its start pose (in a fixture, motors off, as on hardware), and
             given to :meth:`StateEstimator.reset`; the standing window then only locks the tilt and calibrates
@@ -129,6 +132,7 @@ class ScenarioConfig:
     sensor_noise: SensorNoiseConfig | None = None
     estimator_config: StateEstimatorConfig | None = None
     actuation_delay_ticks: int | None = None
+    controller_knows_delay: bool = True
     gyro_fixture_time: float = 1.0
 
 
@@ -214,6 +218,14 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
     boards = scenario_boards(config, robot)
     plant = MujocoPlant(robot, boards=boards, timestep=config.physics_dt)
     ccfg = config.controller_config or controller_config_for(robot)
+    delay = config.actuation_delay_ticks
+    if delay is None:
+        delay = 1 if config.estimator == "kf" else 0
+    if int(delay) < 0:
+        raise InputError(f"actuation_delay_ticks={delay} but must be >= 0")
+    delay = int(delay)
+    if config.controller_knows_delay and ccfg.actuation_delay_ticks != delay:
+        ccfg = dataclasses.replace(ccfg, actuation_delay_ticks=delay)
     scale = robot_scale(robot)
     fall_scale = scale.lam  # the fall height is BRUCE's, scaled with the robot (tuning.py)
     ctl = BipedController(robot, mode=config.controller, config=ccfg)
@@ -232,12 +244,6 @@ def run_scenario(config: ScenarioConfig, progress=None) -> RunResult:
         estimator.reset(q0, gyro_bias=gyro_bias)
         truth = load_robot(config.robot)
     n_sub = max(1, int(round(ccfg.dt / config.physics_dt)))
-    delay = config.actuation_delay_ticks
-    if delay is None:
-        delay = 1 if config.estimator == "kf" else 0
-    if int(delay) < 0:
-        raise InputError(f"actuation_delay_ticks={delay} but must be >= 0")
-    delay = int(delay)
     tau_queue: deque = deque()  # torques computed, not yet applied (the first one is applied at once)
     n_ticks = int(round(config.duration / ccfg.dt))
     push = config.push

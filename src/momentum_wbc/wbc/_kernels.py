@@ -17,7 +17,7 @@ import numpy as np
 from .._jit import njit
 
 # Indices of the scalar parameter vector ``prm`` of build_qp.
-P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_W_ORI, P_FZ_MIN, P_FZ_MAX, P_K_AM, N_PRM = range(9)
+P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_W_ORI, P_FZ_MIN, P_FZ_MAX, P_K_AM, P_KD_STANCE, N_PRM = range(10)
 # Offsets of the gain vector ``gains`` of build_qp: kp_com (6), kd_com (6), w_com (6), kp_orientation (3),
 # kd_orientation (3).
 G_KP_COM, G_KD_COM, G_W_COM, G_KP_ORI, G_KD_ORI, N_GAINS = 0, 6, 12, 18, 21, 24
@@ -237,13 +237,16 @@ def build_qp(
         bt[6 + a] = (
             gains[G_KP_ORI + a] * err[3 + a] + gains[G_KD_ORI + a] * derr[3 + a] + ref_domega[a] if orientation else 0.0
         )
-    # --- stance no-slip (eq 36) and swing rows (eq 28)
+    # --- stance no-slip (eq 36, its points' velocity damped by WBCConfig.kd_stance) and swing rows (eq 28)
+    kd_st = prm[P_KD_STANCE]
     for k in range(n_p):
         for a in range(3):
             row = r_st + 3 * k + a
+            vel = 0.0
             for c in range(nv):
                 At[row, c] = Jc[k, a, c]
-            bt[row] = -dc[k, a]
+                vel += Jc[k, a, c] * nu[c]
+            bt[row] = -dc[k, a] - kd_st * vel
     for foot in range(2):
         for j in range(n_sw):
             idx = sw_index[foot, j]

@@ -24,6 +24,9 @@ class WBCConfig:
         w_com: weights W_com of eq 27 on (fx, fy, fz, mx, my, mz) [cost/N^2]; paper: diag(5, 5, 100, 5, 5, 5).
         w_swing: weight W_sw of eq 34 per swing row [cost/(m/s^2)^2]; paper: 10 I_5.
         w_stance: weight W_st of eq 36 per stance-point row; paper: 1e3.
+        kd_stance: velocity damping of eq 36's stance points [1/s]: ``J_st nu_dot + Jdot_st nu = -kd_stance J_st nu``
+            (0, the paper's: zero acceleration, so that a stance point that moves, a foot sliding or spinning about
+            one contact point, keeps its velocity).
         w_reg_acc: regularisation R of eq 39 on the generalized accelerations; paper: R = I.
         w_reg_force: regularisation R of eq 39 on the contact forces; paper: R = I.
         mu: friction coefficient of the pyramid of eq 38 (BRUCE's controller: 0.5).
@@ -112,6 +115,7 @@ class WBCConfig:
     w_com: np.ndarray = _arr(5, 5, 100, 5, 5, 5)
     w_swing: float = 10.0
     w_stance: float = 1e3
+    kd_stance: float = 0.0
     w_reg_acc: float = 1e-4
     w_reg_force: float = 1e-3
     mu: float = 0.5

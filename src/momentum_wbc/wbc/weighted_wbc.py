@@ -492,6 +492,8 @@ class WeightedWBC:
         # --- Stance no-slip task (eq 36): J_st nu_dot + Jdot_st nu = 0 (every point's rows; swing points weigh 0).
         At[r_st:r_sw, :nv] = Jc_flat
         np.negative(drift_flat, out=bt[r_st:r_sw])
+        if cfg.kd_stance > 0.0:  # WBCConfig.kd_stance: the stance points' velocity damped
+            bt[r_st:r_sw] -= cfg.kd_stance * (Jc_flat @ robot.nu)
 
         # --- Swing task (eqs 28, 33, 34).
         At[r_sw:, :nv] = Jc_flat[self._swing_all]
@@ -586,7 +588,7 @@ class WeightedWBC:
         prm = self._prm
         prm[:] = (
             cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, cfg.w_orientation, cfg.fz_min, cfg.fz_max,
-            cfg.k_angular_momentum,
+            cfg.k_angular_momentum, cfg.kd_stance,
         )  # fmt: skip
         momentum = cfg.angular_task == "momentum"
         w_des = np.empty(6)
