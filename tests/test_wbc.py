@@ -386,3 +386,28 @@ def test_torque_limit_option_off_keeps_the_qp(bruce, jit):
     on.config.torque_limit_margin = 1.0
     with pytest.raises(ValueError, match="torque_limit_margin"):
         on.solve(stance, ref, swing)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_kd_stance_brakes_a_spinning_stance_foot(bruce, jit):
+    """``WBCConfig.kd_stance``: a stance foot turning about its heel (a yaw rate on the hip yaw with the base
+    still): eq 36 as printed keeps the points' velocity (acceleration ``-Jdot nu``), the damped rows ask for
+    ``-kd J nu`` more, and the QP's solution decelerates the toe against its velocity."""
+    q = bruce.stand_configuration()
+    v = np.zeros(bruce.nv)
+    v[6 + bruce.joint_index(bruce.config.leg_joints[0])] = 3.0  # the right hip yaw: the right foot turns
+    bruce.update(q, v)
+    stance = bruce.point_foot == 0  # right foot down, left swinging
+    ref = CoMReference(pos=bruce.com.copy())
+    toe = int(bruce.foot_point_index[0][0])
+    out = {}
+    for kd in (0.0, 20.0):
+        wbc = WeightedWBC(bruce, dataclasses.replace(WBCConfig(), kd_stance=kd), jit=jit)
+        sol = wbc.solve(stance, ref, None)
+        assert sol.found
+        vel = bruce.point_jac_c[toe] @ bruce.nu
+        acc = bruce.point_jac_c[toe] @ sol.nu_dot + bruce.point_drift_c[toe]
+        out[kd] = float(acc @ vel) / float(vel @ vel)  # the acceleration along the velocity, per unit velocity
+    assert np.linalg.norm(bruce.point_jac_c[toe] @ bruce.nu) > 0.05  # the toe moves
+    assert abs(out[0.0]) < 2.0  # eq 36: close to no braking
+    assert out[20.0] < -10.0  # braking at about -kd

@@ -25,8 +25,11 @@ class WBCConfig:
         w_swing: weight W_sw of eq 34 per swing row [cost/(m/s^2)^2]; paper: 10 I_5.
         w_stance: weight W_st of eq 36 per stance-point row; paper: 1e3.
         kd_stance: velocity damping of eq 36's stance points [1/s]: ``J_st nu_dot + Jdot_st nu = -kd_stance J_st nu``
-            (0, the paper's: zero acceleration, so that a stance point that moves, a foot sliding or spinning about
-            one contact point, keeps its velocity).
+            (not in the paper). 0 (default, the paper's): zero acceleration, so that a stance point that moves, a
+            foot sliding or turning about one contact point, keeps its velocity. BRUCE at 20: pushes while
+            stepping in place 113 / 123 / 128 -> 123 / 124 / 137 of 144 (standard / com / proposed), the swing grid
+            +1 to +2 each, but proposed's soak 8 -> 6 of 10 seeds; not adopted (docs/walking_diagnosis.md,
+            section 21).
         w_reg_acc: regularisation R of eq 39 on the generalized accelerations; paper: R = I.
         w_reg_force: regularisation R of eq 39 on the contact forces; paper: R = I.
         mu: friction coefficient of the pyramid of eq 38 (BRUCE's controller: 0.5).
