@@ -68,6 +68,7 @@ def main() -> None:
     groups = tuple(a.groups.split(","))
     onsets = tuple(float(x) for x in a.onsets.split(",") if x) or None
     bat = _battery(a.robot, a.short, groups, onsets)
+    bat.validate()  # an unknown group name raises (it was silently skipped)
     names = [c.name for c in cases(bat)]
     jobs = [(a.robot, a.short, groups, onsets, n, m, ov) for ov in a.overrides.split("|") for m in a.modes.split(",")
             for n in names]  # fmt: skip
