@@ -6,7 +6,10 @@ Usage::
         [--onset 3.0] [--out /tmp/walk] [--plot]
 
 Cases: ``inplace``, ``step02``, ``step03``, ``ramp04``, ``turn``, ``torso_fwd``, ``torso_back``,
-``torso_left``, ``torso_right``, ``swing_fwd``, ``swing_back``; ``--force`` overrides the push magnitude.
+``torso_left``, ``torso_right``, ``torso_fl``, ``torso_br`` (6.5 N at 45 deg while walking), ``place_fwd``,
+``place_back``, ``place_left``, ``place_right``, ``place_fl``, ``place_fr`` (the torso pushes while stepping in
+place; docs/walking_diagnosis.md, section 21), ``swing_fwd``, ``swing_back`` (and the command cases of ``CASES``);
+``--force`` overrides the push magnitude.
 Each run writes ``CASE_CONTROLLER_ONSET.npz`` (the scenario log plus the planner's foothold, T, DCM, the
 velocity correction, the torque saturation) and prints one summary line.
 """
