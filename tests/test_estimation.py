@@ -967,3 +967,28 @@ def test_swing_push_with_the_estimator_over_noise_seeds():
         assert vel < 0.012, seed
         assert tilt < 3e-3, seed
         assert vel_after < 0.03, seed
+
+
+@pytest.mark.slow
+def test_the_state_prediction_carries_the_10N_backward_push_on_the_sensors():
+    """Issue 14's torso-back cell (10 N backward for 0.7 s at 3.0 s, proposed, the kf loop with its one tick of
+    actuation delay), noise seeds 0-3: with the controller told the delay (``controller_knows_delay``, the state
+    predicted over the tick) every seed walks; without, some seed falls (the counterfactual).
+
+    Measured (docs/estimation.md, last section): with prediction 24 of 24 seeds (0-23), without 15 of 24; seeds
+    0, 2 and 3 fall without (4.5, 4.8, 5.3 s). Seed-dependent by nature: four seeds each way.
+    """
+    from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults, with_push
+    from momentum_wbc.sim.sensors import SensorNoiseConfig
+
+    def walks(seed: int, knows: bool) -> bool:
+        cfg = scenario_defaults("walk", controller="proposed", duration=8.0, estimator="kf",
+                                sensor_noise=SensorNoiseConfig(seed=seed), controller_knows_delay=knows)  # fmt: skip
+        cfg = with_push(cfg, force=(-10.0, 0.0, 0.0), body="torso", start=3.0, duration=0.7)
+        return not run_scenario(cfg).summary["fell"]
+
+    with_prediction = [walks(s, True) for s in range(4)]
+    without = [walks(s, False) for s in range(4)]
+    LOGGER.info("torso-back on kf, seeds 0-3: with prediction %s, without %s", with_prediction, without)
+    assert all(with_prediction)
+    assert not all(without)
