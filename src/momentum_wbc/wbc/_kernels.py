@@ -242,11 +242,14 @@ def build_qp(
     for k in range(n_p):
         for a in range(3):
             row = r_st + 3 * k + a
-            vel = 0.0
             for c in range(nv):
                 At[row, c] = Jc[k, a, c]
-                vel += Jc[k, a, c] * nu[c]
-            bt[row] = -dc[k, a] - kd_st * vel
+            bt[row] = -dc[k, a]
+            if kd_st != 0.0:  # the point's velocity J nu, only when damped (the default 0 skips it)
+                vel = 0.0
+                for c in range(nv):
+                    vel += Jc[k, a, c] * nu[c]
+                bt[row] -= kd_st * vel
     for foot in range(2):
         for j in range(n_sw):
             idx = sw_index[foot, j]
