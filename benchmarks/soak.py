@@ -3,17 +3,19 @@
 A user's loop (``MujocoPlant`` and ``BipedController`` only, as the behaviour tests write it): walking starts at
 0.5 s; every 4-8 s a new command is drawn inside ``|vx| <= 0.3 m/s``, ``|vy| <= 0.15 m/s``, ``|yaw rate| <= 0.5
 rad/s`` (one in four is zero: stepping in place) and applied as a step (the controller's gait shapes it); every
-5-10 s a push is drawn: on the torso, along the world's x for 0.7 s or its y for 0.5 s, or on the swing foot
-in a random horizontal direction for 0.2 s from the next lift-off, released at its touchdown. The torso pushes are
-in the world frame, so on a turned robot they are diagonal (seed 0's 6.5 N along x at a heading of 5.55 rad is
-4.8 N forward and 4.4 N to the left for 0.7 s): harder than issue #12's item 2, whose pushes are along the
-heading or across it. The push magnitude is
-drawn uniformly up to ``--scale`` times the issue's (torso 10 N sagittal / 8 N sideways, swing foot 10 N).
+5-10 s a push is drawn: on the torso, along the gait heading for 0.7 s or across it for 0.5 s (issue #12's item
+2: 10 N sagittal, 8 N sideways), or on the swing foot in a random horizontal direction for 0.2 s from the next
+lift-off, released at its touchdown (item 3: 10 N). The push magnitude is drawn uniformly up to ``--scale`` times
+the issue's. The torso push's direction is fixed at its onset, turned by the gait heading then. ``--frame world``
+draws the torso pushes along the world's x (0.7 s) and y (0.5 s) instead, as this script did before the eleventh
+session: on a turned robot those are diagonal and outside item 2's ranges (seed 0's 6.5 N along x at a heading
+of 5.55 rad is 4.8 N forward and 4.4 N to the left for 0.7 s; a 9 N world-x push at a heading of 1.2 rad is 8.4 N
+sideways for 0.7 s), so that soak is harder than the issue's.
 Reported per seed: the fall time (CoM less than 0.22 m above the lowest contact point, as the scenarios), the QP
 failures, the largest ``|tau| / tau_max`` and whether every torque was finite, and the events up to the fall.
 
 Usage: ``PYTHONPATH=src python benchmarks/soak.py [--duration 120] [--seeds 0,1,2] [--mode proposed]
-[--scale 1.0] [--overrides "field=value;..."]``.
+[--scale 1.0] [--frame heading|world] [--overrides "field=value;..."]``.
 """
 
 from __future__ import annotations
@@ -34,8 +36,13 @@ COMMAND_RANGE = (0.3, 0.15, 0.5)
 TORSO_SAGITTAL_N, TORSO_LATERAL_N, SWING_N = 10.0, 8.0, 10.0
 
 
-def soak(seed: int, duration: float, mode: str, scale: float, config=None) -> dict:
-    """One soak run; returns its summary (``fell``, ``fall_time_s``, ``qp_failures``, ``tau_ratio``, ``events``)."""
+def soak(seed: int, duration: float, mode: str, scale: float, config=None, frame: str = "heading") -> dict:
+    """One soak run; returns its summary (``fell``, ``fall_time_s``, ``qp_failures``, ``tau_ratio``, ``events``).
+
+    ``frame``: ``"heading"`` (the torso pushes along and across the gait heading at their onset) or ``"world"``.
+    """
+    if frame not in ("heading", "world"):
+        raise ValueError(f"frame={frame!r} but must be 'heading' or 'world'")
     rng = np.random.default_rng(seed)
     robot = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode=mode, config=config)
@@ -72,7 +79,12 @@ def soak(seed: int, duration: float, mode: str, scale: float, config=None) -> di
                 th = rng.uniform(0.0, 2.0 * math.pi)
                 f = rng.uniform(0.0, scale * SWING_N)
                 push = ("swing", np.array([f * math.cos(th), f * math.sin(th), 0.0]), None, None, None)
-            events.append(f"{t:6.2f} s push {push[0]} {np.round(push[1], 1).tolist()} N")
+            h = float(ctl.gait.heading)
+            if frame == "heading" and push[0] == "torso":  # turn the heading-frame force into the world
+                fx, fy = push[1][0], push[1][1]
+                force = np.array([math.cos(h) * fx - math.sin(h) * fy, math.sin(h) * fx + math.cos(h) * fy, 0.0])
+                push = (push[0], force, *push[2:])
+            events.append(f"{t:6.2f} s push {push[0]} {np.round(push[1], 1).tolist()} N (heading {h:+.2f} rad)")
             t_push = t + rng.uniform(5.0, 10.0)
         if push is not None:
             body, force, start, end, foot = push
@@ -112,13 +124,15 @@ def main() -> None:
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--mode", default="proposed")
     ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--frame", default="heading", choices=("heading", "world"), help="the torso pushes' frame")
     ap.add_argument("--overrides", default="", help='ControllerConfig overrides, "field=value;sub.field=value"')
     args = ap.parse_args()
     config = make_config(args.overrides) if args.overrides else None
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     for seed in (int(s) for s in args.seeds.split(",")):
-        r = soak(seed, args.duration, args.mode, args.scale, config)
-        LOGGER.info("seed %d %s: %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
+        r = soak(seed, args.duration, args.mode, args.scale, config, args.frame)
+        LOGGER.info("seed %d %s (%s frame): %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
+                    args.frame,
                     f"fell at {r['fall_time_s']:.2f} s" if r["fell"] else f"walked {args.duration:g} s",
                     r["qp_failures"], r["tau_ratio"], r["finite"])  # fmt: skip
         for e in r["events"]:
