@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from momentum_wbc.sim import cli
-from momentum_wbc.sim.battery import BatteryConfig, cases, command_metrics, commanded_path
+from momentum_wbc.sim.battery import BatteryConfig, case_config, cases, command_metrics, commanded_path
 
 
 def test_commanded_path_straight_and_circle():
@@ -53,6 +53,10 @@ def test_battery_cases_cover_the_issue_list():
     assert sum(n.startswith("torso") for n in names) == 16  # 4 directions x 4 onsets
     assert sum(n.startswith("terrain 1cm") for n in names) == 10 and sum(n.startswith("complex") for n in names) == 10
     assert "cmd in-place" in names and "start-stop" in names
+    place = [c for c in cases(BatteryConfig()) if c.group == "place"]
+    assert len(place) == 16  # the torso group's pushes while stepping in place
+    cfg = case_config(BatteryConfig(), place[0], "proposed")
+    assert tuple(cfg.command) == (0.0, 0.0, 0.0) and cfg.push is not None and cfg.push.force[0] == 10.0
 
 
 def test_battery_short_runs_and_writes(tmp_path, capsys):

@@ -39,7 +39,7 @@ from .sweep import CONTROLLERS
 
 LOGGER = logging.getLogger(__name__)
 
-GROUPS = ("command", "torso", "swing", "terrain")
+GROUPS = ("command", "torso", "place", "swing", "terrain")
 #: ``BatteryConfig.estimator`` values: "both" runs each cell on truth and on the estimator
 ESTIMATOR_MODES = ("truth", "kf", "both")
 
@@ -53,7 +53,8 @@ class BatteryConfig:
         groups: case groups to run (:data:`GROUPS`).
         command_duration: walk time of a command case after the walk start [s] (issue 12: 20).
         push_duration_s: simulated time of a push case [s].
-        onsets: torso-push onsets [s]; the default spreads four over one gait cycle (2 x 0.24 s).
+        onsets: torso-push onsets [s] (groups ``torso`` and ``place``); the default spreads four over one gait
+            cycle (2 x 0.24 s).
         terrain_seeds: board-layout seeds of the terrain cases.
         terrain_duration: simulated time of a terrain case [s] (issue 13: 20).
         terrain_scale_with_robot: the terrain cases' boards (1 cm, 2 cm, the complex test's 5/10 mm) magnified by
@@ -151,6 +152,15 @@ def cases(config: BatteryConfig) -> list[Case]:
             for onset in config.onsets:
                 out.append(
                     Case(f"torso {label} @{onset:.2f}s", "torso", "walk", {"duration": config.push_duration_s},
+                         push={"force": force, "body": "torso", "start": onset, "duration": dur})
+                )  # fmt: skip
+    if "place" in config.groups:  # the torso pushes while stepping in place (the soak's weak cell)
+        for label, force, dur in (("fwd 10N", (10.0, 0, 0), 0.7), ("back 10N", (-10.0, 0, 0), 0.7),
+                                  ("left 8N", (0, 8.0, 0), 0.5), ("right 8N", (0, -8.0, 0), 0.5)):  # fmt: skip
+            for onset in config.onsets:
+                out.append(
+                    Case(f"place {label} @{onset:.2f}s", "place", "walk",
+                         {"duration": config.push_duration_s, "command": (0.0, 0.0, 0.0), "command_ramp": 0.0},
                          push={"force": force, "body": "torso", "start": onset, "duration": dur})
                 )  # fmt: skip
     if "swing" in config.groups:
