@@ -40,6 +40,14 @@ from .sweep import CONTROLLERS
 LOGGER = logging.getLogger(__name__)
 
 GROUPS = ("command", "torso", "place", "swing", "terrain")
+#: the torso pushes of groups ``torso`` (walking 0.2 m/s) and ``place`` (stepping in place): label, force [N],
+#: duration [s] (issue 12, item 2)
+TORSO_PUSHES = (
+    ("fwd 10N", (10.0, 0.0, 0.0), 0.7),
+    ("back 10N", (-10.0, 0.0, 0.0), 0.7),
+    ("left 8N", (0.0, 8.0, 0.0), 0.5),
+    ("right 8N", (0.0, -8.0, 0.0), 0.5),
+)
 #: ``BatteryConfig.estimator`` values: "both" runs each cell on truth and on the estimator
 ESTIMATOR_MODES = ("truth", "kf", "both")
 
@@ -146,21 +154,15 @@ def cases(config: BatteryConfig) -> list[Case]:
             Case("start-stop", "command", "walk", {**step, "command": (0.2, 0.0, 0.0), "walk_stop": WALK_START
                  + max(1.0, min(0.5 * config.command_duration, config.command_duration - 2.5))}, criterion="stop")
         )  # fmt: skip
-    if "torso" in config.groups:
-        for label, force, dur in (("fwd 10N", (10.0, 0, 0), 0.7), ("back 10N", (-10.0, 0, 0), 0.7),
-                                  ("left 8N", (0, 8.0, 0), 0.5), ("right 8N", (0, -8.0, 0), 0.5)):  # fmt: skip
+    walking = {"duration": config.push_duration_s}  # the scenario's 0.2 m/s
+    in_place = {"duration": config.push_duration_s, "command": (0.0, 0.0, 0.0), "command_ramp": 0.0}
+    for group, overrides in (("torso", walking), ("place", in_place)):
+        if group not in config.groups:
+            continue
+        for label, force, dur in TORSO_PUSHES:
             for onset in config.onsets:
                 out.append(
-                    Case(f"torso {label} @{onset:.2f}s", "torso", "walk", {"duration": config.push_duration_s},
-                         push={"force": force, "body": "torso", "start": onset, "duration": dur})
-                )  # fmt: skip
-    if "place" in config.groups:  # the torso pushes while stepping in place (the soak's weak cell)
-        for label, force, dur in (("fwd 10N", (10.0, 0, 0), 0.7), ("back 10N", (-10.0, 0, 0), 0.7),
-                                  ("left 8N", (0, 8.0, 0), 0.5), ("right 8N", (0, -8.0, 0), 0.5)):  # fmt: skip
-            for onset in config.onsets:
-                out.append(
-                    Case(f"place {label} @{onset:.2f}s", "place", "walk",
-                         {"duration": config.push_duration_s, "command": (0.0, 0.0, 0.0), "command_ramp": 0.0},
+                    Case(f"{group} {label} @{onset:.2f}s", group, "walk", dict(overrides),
                          push={"force": force, "body": "torso", "start": onset, "duration": dur})
                 )  # fmt: skip
     if "swing" in config.groups:
