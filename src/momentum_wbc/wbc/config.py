@@ -28,8 +28,8 @@ class WBCConfig:
             (not in the paper). 0 (default, the paper's): zero acceleration, so that a stance point that moves, a
             foot sliding or turning about one contact point, keeps its velocity. BRUCE at 20: pushes while
             stepping in place 113 / 123 / 128 -> 123 / 124 / 137 of 144 (standard / com / proposed), the swing grid
-            +1 to +2 each, but proposed's soak 8 -> 6 of 10 seeds; not adopted (docs/walking_diagnosis.md,
-            section 21).
+            +1 to +2 each, but proposed's soak (world-frame pushes, seeds 0-29) 19 -> 15 of 30; not adopted
+            (docs/walking_diagnosis.md, sections 21 and 22).
         w_reg_acc: regularisation R of eq 39 on the generalized accelerations; paper: R = I.
         w_reg_force: regularisation R of eq 39 on the contact forces; paper: R = I.
         mu: friction coefficient of the pyramid of eq 38 (BRUCE's controller: 0.5).

@@ -492,7 +492,7 @@ class WeightedWBC:
         # --- Stance no-slip task (eq 36): J_st nu_dot + Jdot_st nu = 0 (every point's rows; swing points weigh 0).
         At[r_st:r_sw, :nv] = Jc_flat
         np.negative(drift_flat, out=bt[r_st:r_sw])
-        if cfg.kd_stance > 0.0:  # WBCConfig.kd_stance: the stance points' velocity damped
+        if cfg.kd_stance != 0.0:  # WBCConfig.kd_stance: the stance points' velocity damped (as the kernel)
             bt[r_st:r_sw] -= cfg.kd_stance * (Jc_flat @ robot.nu)
 
         # --- Swing task (eqs 28, 33, 34).
