@@ -84,7 +84,8 @@ def test_compiled_build_equals_numpy_on_random_states(robot_name):
     cfgs = [WBCConfig(), dataclasses.replace(WBCConfig(), angular_task="paper", decoupled_dynamics=True),
             dataclasses.replace(WBCConfig(), kp_com=300.0, w_orientation=0.0, stance_estimate_in_dynamics=True,
                                 swing_compensation="both"),
-            dataclasses.replace(WBCConfig(), kd_stance=20.0)]  # fmt: skip
+            dataclasses.replace(WBCConfig(), kd_stance=20.0),
+            dataclasses.replace(WBCConfig(), w_orientation=np.array((10.0, 10.0, 1.0)))]  # fmt: skip
     q0 = robot.stand_configuration()
     for cfg in cfgs:
         fast, ref = WeightedWBC(robot, cfg, jit=True), WeightedWBC(robot, cfg, jit=False)

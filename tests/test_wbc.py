@@ -411,3 +411,24 @@ def test_kd_stance_brakes_a_spinning_stance_foot(bruce, jit):
     assert np.linalg.norm(bruce.point_jac_c[toe] @ bruce.nu) > 0.05  # the toe moves
     assert abs(out[0.0]) < 2.0  # eq 36: close to no braking
     assert out[20.0] < -10.0  # braking at about -kd
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_orientation_weight_per_axis(bruce, jit):
+    """``WBCConfig.w_orientation`` as (roll, pitch, yaw) row weights: a yaw error is acted on in proportion to
+    the yaw weight alone, and a vector of the wrong size is refused with the field's name."""
+    _state(bruce, 1)
+    stance = np.ones(bruce.n_points, bool)
+    yaw_err = CoMReference(pos=bruce.com.copy(), rot=pin.rpy.rpyToMatrix(0.0, 0.0, 0.2) @ bruce.R_base)
+    acc = {}
+    for w in ((10.0, 10.0, 10.0), (10.0, 10.0, 0.0)):
+        wbc = WeightedWBC(bruce, dataclasses.replace(WBCConfig(), w_orientation=np.array(w)), jit=jit)
+        sol = wbc.solve(stance, yaw_err)
+        assert sol.found
+        acc[w[2]] = sol.nu_dot.copy()
+    same = WeightedWBC(bruce, dataclasses.replace(WBCConfig(), w_orientation=10.0), jit=jit).solve(stance, yaw_err)
+    np.testing.assert_allclose(same.nu_dot, acc[10.0], atol=1e-6)  # a scalar is that weight on every axis
+    assert np.linalg.norm(acc[10.0] - acc[0.0]) > 1.0  # the yaw row is what moved the solution
+    bad = WeightedWBC(bruce, dataclasses.replace(WBCConfig(), w_orientation=np.array((1.0, 2.0))), jit=jit)
+    with pytest.raises(ValueError, match="w_orientation"):
+        bad.solve(stance, yaw_err)

@@ -41,7 +41,10 @@ class WBCConfig:
             horizontal row to the axis that sees the foot's yaw at the gait heading
             (:func:`momentum_wbc.controller.swing_rows_for_yaw`).
         w_orientation: weight of the base-orientation acceleration task (not in the paper; BRUCE's official
-            WBC uses 10), see ``angular_task``.
+            WBC uses 10), see ``angular_task``: a scalar or a 3-vector of world-axis row weights (roll, pitch,
+            yaw), so that the base's yaw can be held more loosely than its tilt. Measured on BRUCE with a yaw
+            weight of 1 (the soak, 30 seeds, proposed): 17 walked against 18 at 10 (docs/walking_diagnosis.md,
+            section 23); the default stays 10 on every axis.
         kp_orientation, kd_orientation: its PD gains [1/s^2], [1/s] on the base orientation error
             ``log(R_ref R^T)`` and angular velocity error; defaults reuse eq 25's rotational numbers.
         angular_task: ``"momentum"`` (default): the CoM task's rotational rows ask for
@@ -127,7 +130,7 @@ class WBCConfig:
     kp_joint: float = 10.0
     kd_joint: float = 0.3
     swing_rows: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
-    w_orientation: float = 10.0
+    w_orientation: float | np.ndarray = 10.0
     kp_orientation: np.ndarray = _arr(250, 250, 100)
     kd_orientation: np.ndarray = _arr(100, 100, 50)
     angular_task: str = "momentum"

@@ -291,7 +291,7 @@ class WeightedWBC:
         cfg = self.config
         key = (
             stance.tobytes(), swinging[0], swinging[1], orientation, np.asarray(cfg.w_com, dtype=float).tobytes(),
-            float(cfg.w_orientation), float(cfg.w_stance), float(cfg.w_swing),
+            np.asarray(cfg.w_orientation, dtype=float).tobytes(), float(cfg.w_stance), float(cfg.w_swing),
         )  # fmt: skip
         w = self._weights_cache.get(key)
         if w is not None:
@@ -299,7 +299,10 @@ class WeightedWBC:
         w = np.zeros(self._b_task.shape[0])
         w[:6] = cfg.w_com
         if orientation:
-            w[6:9] = cfg.w_orientation
+            try:
+                w[6:9] = cfg.w_orientation
+            except (ValueError, TypeError) as err:
+                raise InputError(f"config.w_orientation must be a scalar or a 3-vector: {err}") from err
         w[self._r_st : self._r_sw] = np.repeat(np.where(stance, float(cfg.w_stance), 0.0), 3)
         for foot in range(2):
             if swinging[foot]:
@@ -483,7 +486,7 @@ class WeightedWBC:
         np.subtract(w_des, t_st[:6], out=bt[:6])
 
         # --- Base orientation task (not in the paper; see WBCConfig.angular_task); the errors of eq 25 reused.
-        orientation = cfg.angular_task == "momentum" and cfg.w_orientation > 0
+        orientation = cfg.angular_task == "momentum" and bool(np.any(np.asarray(cfg.w_orientation) > 0))
         if orientation:
             bt[6:9] = cfg.kp_orientation * self._err[3:] + cfg.kd_orientation * self._derr[3:] + com_ref.domega
         else:
@@ -580,14 +583,15 @@ class WeightedWBC:
             gains[12:18] = cfg.w_com
             gains[18:21] = cfg.kp_orientation
             gains[21:24] = cfg.kd_orientation
+            gains[24:27] = cfg.w_orientation
         except (ValueError, TypeError) as err:
             raise InputError(
                 "config.kp_com, kd_com, w_com must be scalars or 6-vectors and config.kp_orientation, "
-                f"kd_orientation scalars or 3-vectors: {err}"
+                f"kd_orientation, w_orientation scalars or 3-vectors: {err}"
             ) from err
         prm = self._prm
         prm[:] = (
-            cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, cfg.w_orientation, cfg.fz_min, cfg.fz_max,
+            cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, float(np.max(gains[24:27])), cfg.fz_min, cfg.fz_max,
             cfg.k_angular_momentum, cfg.kd_stance,
         )  # fmt: skip
         momentum = cfg.angular_task == "momentum"
@@ -600,7 +604,7 @@ class WeightedWBC:
             _rot(com_ref.rot), _ref(com_ref.omega, "omega"), _ref(com_ref.domega, "domega"), self._err, self._derr,
             stance, swing_ref is not None, pos_ref, vel_ref, acc_ref,
             self._sw_index2, self._foot_mask, t_st, t_sw, t_ext, compensate_swing,
-            momentum and cfg.w_orientation > 0, momentum, cfg.decoupled_dynamics, gains, prm, self._mg,
+            momentum and bool(np.any(gains[24:27] > 0)), momentum, cfg.decoupled_dynamics, gains, prm, self._mg,
             self._reg, self._A_task, self._b_task, self._sqrt_w,
             qp.P, qp.q, qp.A, qp.b, qp.lb, qp.ub, w_des, swing_acc_des, comp, condensed, rq.P, rq.q, rq.lb, rq.ub,
             self._Lx, self._Y, self._x0, self._Ls, self._z, self._Z,
