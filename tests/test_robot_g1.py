@@ -101,6 +101,22 @@ def test_g1_config_is_scaled(g1):
     assert cfg.swing_contact_hold == pytest.approx(SWING_CONTACT_HOLD * s.tau)
     assert scaled_config_with(g1, swing_contact_hold=0.0).swing_contact_hold == 0.0  # an explicit value is scaled
     assert scaled_config_with(g1, swing_contact_hold=0.01).swing_contact_hold == pytest.approx(0.01 * s.tau)
+    # BRUCE's hip-yaw operating ranges name BRUCE's joints: not carried over (a range of G1's own joints is kept)
+    assert base.wbc.joint_ranges and cfg.wbc.joint_ranges == ()
+    own = (("left_hip_yaw_joint", -0.5, 0.5),)
+    kept = scaled_controller_config_wbc(g1, joint_ranges=own)
+    assert kept == own
+
+
+def scaled_controller_config_wbc(robot, **wbc_fields):
+    import dataclasses
+
+    from momentum_wbc.controller import ControllerConfig
+    from momentum_wbc.tuning import scaled_controller_config
+
+    base = ControllerConfig()
+    base = dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, **wbc_fields))
+    return scaled_controller_config(robot, base).wbc.joint_ranges
 
 
 def scaled_config_with(robot, **fields):

@@ -414,6 +414,40 @@ def test_kd_stance_brakes_a_spinning_stance_foot(bruce, jit):
 
 
 @pytest.mark.parametrize("jit", [False, True])
+def test_joint_ranges_narrow_the_joint_limit_task(bruce, jit):
+    """``WBCConfig.joint_ranges``: a swinging hip yaw at 0.5 rad turning outward at 8 rad/s (the soak's spin) is
+    inside no zone of the model's +-pi/2 limits, so the task leaves it alone; with the range +-0.6 rad the task
+    brakes it, the QP's acceleration going from the free solution to the braking target; bad entries are
+    refused by name when the WBC is built."""
+    k = bruce.joint_names.index("hip_yaw_l")
+    q = bruce.stand_configuration()
+    v = np.zeros(bruce.nv)
+    q[7 + k], v[6 + k] = 0.5, 8.0
+    bruce.update(q, v)
+    stance = bruce.point_foot == 0  # right foot down, the left swinging
+    ref, swing = _refs(bruce, np.random.default_rng(0))
+    base = WBCConfig(joint_limit_margin=0.15, w_joint_limit=1e4)
+    free = WeightedWBC(bruce, base, jit=jit)
+    assert free._joint_limit_rows() is None  # 0.5 + 0.03 * 8 = 0.74 rad: far from pi/2 - 0.15
+    ranged = WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", -0.6, 0.6),)), jit=jit)
+    lo, hi = ranged._joint_ranges()
+    assert (lo[k], hi[k]) == (-0.6, 0.6)
+    np.testing.assert_array_equal(np.delete(lo, k), np.delete(bruce.q_lower, k))  # the other joints: the model's
+    idx, w, a = ranged._joint_limit_rows()
+    assert list(idx) == [6 + k] and w[0] == pytest.approx(1e4)  # 0.74 rad is beyond the range: full weight
+    assert a[0] == pytest.approx(base.kp_joint_limit * (0.45 - 0.5) - base.kd_joint_limit * 8.0)
+    sol_free, sol = free.solve(stance, ref, swing), ranged.solve(stance, ref, swing)
+    assert sol.found
+    _check_solution(bruce, ranged, sol, stance, np.zeros(bruce.nv))
+    assert abs(sol.nu_dot[6 + k] - a[0]) < 0.1 * abs(sol_free.nu_dot[6 + k] - a[0])
+    with pytest.raises(momentum_wbc.exceptions.JointNotFound, match="hip_yaw_x"):
+        WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_x", -0.6, 0.6),)), jit=jit)
+    with pytest.raises(ValueError, match="joint_ranges"):
+        WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", 0.6, -0.6),)), jit=jit)
+    with pytest.raises(ValueError, match="joint_ranges"):
+        WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", 0.6),)), jit=jit)
+
+@pytest.mark.parametrize("jit", [False, True])
 def test_orientation_weight_per_axis(bruce, jit):
     """``WBCConfig.w_orientation`` as (roll, pitch, yaw) row weights: a yaw error is acted on in proportion to
     the yaw weight alone, and a vector of the wrong size is refused with the field's name."""

@@ -117,11 +117,13 @@ def calibration(robot, n: int = 2000) -> dict[str, float]:
 
 
 def _controller(robot, solver: str, mode: str):
-    from .controller import BipedController, ControllerConfig
+    from .controller import BipedController
+    from .tuning import controller_config_for
 
     # The bench times walking ticks from ``walk_from`` on: lift off at once, without the weight shift's standing
-    # ticks (ControllerConfig.start_shift_time), which would be timed as the cheaper standing tick.
-    cfg = ControllerConfig(start_shift_time=0.0)
+    # ticks (ControllerConfig.start_shift_time), which would be timed as the cheaper standing tick. The robot's
+    # own config (BRUCE's defaults scaled to Talos and G1).
+    cfg = dataclasses.replace(controller_config_for(robot), start_shift_time=0.0)
     cfg.wbc = dataclasses.replace(cfg.wbc, solver=solver)
     cfg.planner = dataclasses.replace(cfg.planner, solver=solver)
     return BipedController(robot, mode=mode, config=cfg)

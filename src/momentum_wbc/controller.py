@@ -46,6 +46,13 @@ MODES = ("standard", "com", "proposed")
 SWING_CONTACT_HOLD = 0.02
 
 
+#: ``WBCConfig.joint_ranges`` of BRUCE's controller (``ControllerConfig.wbc``): the hip yaws held within +-0.6 rad
+#: by the joint-limit task, the mechanical stop being +-pi/2. A walking gait turning at 0.5 rad/s keeps them
+#: within about 0.25 rad; every fall of the heading-frame soak went through a hip yaw at its stop, turned there by
+#: the QP using the swing leg as a reaction wheel for the base's yaw (docs/walking_diagnosis.md, section 23).
+BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.6, 0.6), ("hip_yaw_l", -0.6, 0.6))
+
+
 def swing_rows_for_yaw(rows, offsets, yaw: float) -> tuple[tuple[int, int], ...]:
     """The swing rows ``rows`` with each lone horizontal row moved to the axis that sees the foot's yaw at ``yaw``.
 
@@ -436,6 +443,7 @@ class ControllerConfig:
             kd_swing=40.0,
             w_swing=100.0,
             joint_limit_margin=0.15,
+            joint_ranges=BRUCE_JOINT_RANGES,
             w_joint_limit=1e4,
             w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )
@@ -469,7 +477,9 @@ class BipedController:
     Args:
         robot: a :class:`~momentum_wbc.model.PinocchioRobot` (updated in place every tick).
         mode: ``"standard"``, ``"com"`` or ``"proposed"``.
-        config: :class:`ControllerConfig`.
+        config: :class:`ControllerConfig`; None: the robot's own, :func:`momentum_wbc.tuning.controller_config_for`
+            (BRUCE: ``ControllerConfig()``; another robot: BRUCE's scaled to it, whose ``wbc.joint_ranges`` then
+            name none of BRUCE's joints).
         jit: compiled kernels in the tick (None: when Numba is available, see :mod:`momentum_wbc._jit`);
             passed to the WBC, planner, swing trajectory, observers and torque limiter; False keeps every stage
             the controller builds on the NumPy path (the robot model has its own ``jit`` option).
@@ -479,16 +489,20 @@ class BipedController:
                  jit: bool | None = None):  # fmt: skip
         if mode not in MODES:
             raise InputError(f"mode={mode!r} but must be one of {MODES}")
-        if (config or ControllerConfig()).swing_target_ground not in ("lower", "stance"):
+        if config is None:
+            from .tuning import controller_config_for  # tuning imports this module
+
+            config = controller_config_for(robot)
+        if config.swing_target_ground not in ("lower", "stance"):
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
-        if (config or ControllerConfig()).stance_compensation_source not in ("leg", "com_wrench"):
+        if config.stance_compensation_source not in ("leg", "com_wrench"):
             raise InputError("stance_compensation_source must be 'leg' or 'com_wrench'")
-        delay = (config or ControllerConfig()).actuation_delay_ticks
+        delay = config.actuation_delay_ticks
         if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
             raise InputError(f"actuation_delay_ticks={delay!r} but must be an int >= 0")
         self.robot = robot
         self.mode = mode
-        self.config = config or ControllerConfig()
+        self.config = config
         cfg = self.config
         self._jit = use_jit(jit)
         self.wbc = WeightedWBC(robot, cfg.wbc, jit=jit)

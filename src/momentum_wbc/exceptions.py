@@ -34,12 +34,14 @@ class JointNotFound(InputError):
     Args:
         name: the joint asked for.
         joints: the model's joint names.
+        hint: where the name came from, or what to do instead (appended to the message).
     """
 
-    def __init__(self, name: str, joints: list[str]):
+    def __init__(self, name: str, joints: list[str], hint: str = ""):
         self.name = name
         self.joints = list(joints)
-        super().__init__(f"joint {name!r} not in the model; joints: {self.joints}")
+        extra = f" {hint}" if hint else ""
+        super().__init__(f"joint {name!r} not in the model{extra}; joints: {self.joints}")
 
 
 class FrameNotFound(InputError):

@@ -149,6 +149,9 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         kp_orientation=wbc.kp_orientation / tau**2,
         kd_orientation=wbc.kd_orientation / tau,
         k_angular_momentum=wbc.k_angular_momentum / tau,
+        # The base config's joint ranges name its own robot's joints (BRUCE's hip yaws by default): kept only for
+        # the joints this robot has. Another robot's operating ranges are its own to measure.
+        joint_ranges=tuple(r for r in wbc.joint_ranges if r[0] in robot.joint_names),
     )
     pl = base.planner
     width = s.stance_width

@@ -81,6 +81,13 @@ class WBCConfig:
             limit and beyond), so the task switches on continuously.
         joint_limit_lookahead: the zone test is made at ``q + lookahead * qd`` [s], so that a joint running
             into its limit is braked in time (BRUCE's swing knee reached its straight stop at 28 rad/s).
+        joint_ranges: operating ranges of the joint-limit task, ``((joint name, lower, upper), ...)`` [rad]:
+            for the joints named the task uses these limits where they lie inside the model's (the model's
+            elsewhere), so a joint is held within the range a walking gait needs rather than at its stop. Not
+            in the paper. Empty (default): the model's limits. BRUCE's controller holds its hip yaws within
+            +-0.6 rad (:data:`momentum_wbc.controller.BRUCE_JOINT_RANGES`): every fall of the 120 s soak went
+            through a hip yaw at its +-pi/2 stop, turned there by the QP using the light swing leg as a reaction
+            wheel for the yaw the line foot cannot give (docs/walking_diagnosis.md, section 23).
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
         swing_compensation_locks_stops: eq 33 with the joints the joint-limit task holds at full weight (``q +
@@ -140,6 +147,7 @@ class WBCConfig:
     swing_compensation: str = "projected"
     joint_limit_margin: float = 0.0
     joint_limit_lookahead: float = 0.03
+    joint_ranges: tuple[tuple[str, float, float], ...] = ()
     w_joint_limit: float = 100.0
     kp_joint_limit: float = 400.0
     kd_joint_limit: float = 40.0

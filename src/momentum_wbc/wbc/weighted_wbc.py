@@ -32,7 +32,7 @@ from scipy.linalg import cho_factor, cho_solve, lapack
 
 from .._jit import use_jit
 from .._validation import as_matrix, as_vector
-from ..exceptions import InputError
+from ..exceptions import InputError, JointNotFound
 from ..qp import QPResult, QPSolver
 from . import _kernels as _k
 from .config import WBCConfig
@@ -119,6 +119,8 @@ class WeightedWBC:
         self.n_sw = len(self.swing_rows)
         self._reg = np.concatenate([np.full(self.nv, cfg.w_reg_acc), np.full(3 * self.n_p, cfg.w_reg_force)])
         self._prev_solution: np.ndarray | None = None
+        self._ranges_cache: tuple | None = None  # config.joint_ranges resolved: (spec, lower, upper)
+        self._joint_ranges()  # an unknown joint or a bad range is refused here, not at the first tick
         self.n_failures = 0
         # Per-tick scratch and index caches (the hot path makes few numpy calls, each costs about 1-3 us).
         self._P0 = np.diag(self._reg)  # the cost matrix before the tasks are added
@@ -648,6 +650,38 @@ class WeightedWBC:
         full = w >= self.config.w_joint_limit
         return idx[full] if full.any() else None
 
+    def _joint_ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint-limit task's position limits: the model's, narrowed by ``config.joint_ranges``.
+
+        Raises:
+            JointNotFound: a joint of ``config.joint_ranges`` the robot does not have.
+            InputError: an entry that is not ``(name, lower, upper)`` with finite ``lower < upper``.
+        """
+        spec = self.config.joint_ranges
+        cached = self._ranges_cache
+        if cached is not None and cached[0] == spec:
+            return cached[1], cached[2]
+        robot = self.robot
+        lo, hi = robot.q_lower.copy(), robot.q_upper.copy()
+        for entry in spec:
+            try:
+                name, a, b = entry
+                a, b = float(a), float(b)
+            except (TypeError, ValueError) as err:
+                raise InputError(f"config.joint_ranges entry {entry!r} must be (joint name, lower, upper)") from err
+            if not (math.isfinite(a) and math.isfinite(b) and a < b):
+                raise InputError(f"config.joint_ranges entry {entry!r}: lower and upper must be finite, lower < upper")
+            if name not in robot.joint_names:
+                raise JointNotFound(
+                    name, robot.joint_names,
+                    hint="in config.joint_ranges (BipedController's defaults are BRUCE's: for another robot use "
+                    "momentum_wbc.tuning.controller_config_for(robot))",
+                )  # fmt: skip
+            j = robot.joint_index(name)
+            lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
+        self._ranges_cache = (tuple(spec), lo, hi)
+        return lo, hi
+
     def _joint_limit_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The joint-limit task (``config.joint_limit_margin``): ``(variable indices, weights, accelerations)``.
 
@@ -659,7 +693,8 @@ class WeightedWBC:
         cfg, robot = self.config, self.robot
         m = float(cfg.joint_limit_margin)
         q, qd = robot.q[7:], robot.v[6:]
-        lo, hi = robot.q_lower + m, robot.q_upper - m
+        q_lo, q_hi = self._joint_ranges()
+        lo, hi = q_lo + m, q_hi - m
         q_ahead = q + cfg.joint_limit_lookahead * qd  # a joint running at its limit is caught before the zone
         depth = np.maximum(q_ahead - hi, lo - q_ahead)  # > 0 inside a zone (or beyond the limit)
         active = depth > 0.0
