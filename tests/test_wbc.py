@@ -447,6 +447,7 @@ def test_joint_ranges_narrow_the_joint_limit_task(bruce, jit):
     with pytest.raises(ValueError, match="joint_ranges"):
         WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", 0.6),)), jit=jit)
 
+
 @pytest.mark.parametrize("jit", [False, True])
 def test_orientation_weight_per_axis(bruce, jit):
     """``WBCConfig.w_orientation`` as (roll, pitch, yaw) row weights: a yaw error is acted on in proportion to
