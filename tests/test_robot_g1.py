@@ -108,6 +108,18 @@ def test_g1_config_is_scaled(g1):
     assert kept == own
 
 
+def test_biped_controller_without_a_config_takes_the_robots_own(g1):
+    """``BipedController(robot)``: the robot's tuned config (G1: BRUCE's scaled), not BRUCE's defaults, whose
+    ``wbc.joint_ranges`` name BRUCE's hip yaws and are refused by name on another robot."""
+    import momentum_wbc
+    from momentum_wbc.controller import BipedController, ControllerConfig
+    from momentum_wbc.tuning import controller_config_for
+
+    assert repr(BipedController(g1, jit=False).config) == repr(controller_config_for(g1))
+    with pytest.raises(momentum_wbc.exceptions.JointNotFound, match="hip_yaw_r"):
+        BipedController(g1, config=ControllerConfig(), jit=False)
+
+
 def scaled_controller_config_wbc(robot, **wbc_fields):
     import dataclasses
 
