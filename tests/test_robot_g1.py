@@ -102,22 +102,28 @@ def test_g1_config_is_scaled(g1):
     assert scaled_config_with(g1, swing_contact_hold=0.0).swing_contact_hold == 0.0  # an explicit value is scaled
     assert scaled_config_with(g1, swing_contact_hold=0.01).swing_contact_hold == pytest.approx(0.01 * s.tau)
     # BRUCE's hip-yaw operating ranges name BRUCE's joints: not carried over (a range of G1's own joints is kept)
-    assert base.wbc.joint_ranges and cfg.wbc.joint_ranges == ()
+    from momentum_wbc.controller import BRUCE_JOINT_RANGES
+
+    assert scaled_controller_config_wbc(g1, joint_ranges=BRUCE_JOINT_RANGES) == ()
     own = (("left_hip_yaw_joint", -0.5, 0.5),)
     kept = scaled_controller_config_wbc(g1, joint_ranges=own)
     assert kept == own
 
 
 def test_biped_controller_without_a_config_takes_the_robots_own(g1):
-    """``BipedController(robot)``: the robot's tuned config (G1: BRUCE's scaled), not BRUCE's defaults, whose
-    ``wbc.joint_ranges`` name BRUCE's hip yaws and are refused by name on another robot."""
+    """``BipedController(robot)``: the robot's tuned config (G1: BRUCE's scaled), not BRUCE's defaults; a config
+    whose ``wbc.joint_ranges`` name BRUCE's hip yaws is refused by the joint's name on another robot."""
+    import dataclasses
+
     import momentum_wbc
-    from momentum_wbc.controller import BipedController, ControllerConfig
+    from momentum_wbc.controller import BRUCE_JOINT_RANGES, BipedController, ControllerConfig
     from momentum_wbc.tuning import controller_config_for
 
     assert repr(BipedController(g1, jit=False).config) == repr(controller_config_for(g1))
+    base = ControllerConfig()
+    bruce_ranges = dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, joint_ranges=BRUCE_JOINT_RANGES))
     with pytest.raises(momentum_wbc.exceptions.JointNotFound, match="hip_yaw_r"):
-        BipedController(g1, config=ControllerConfig(), jit=False)
+        BipedController(g1, config=bruce_ranges, jit=False)
 
 
 def scaled_controller_config_wbc(robot, **wbc_fields):

@@ -46,10 +46,13 @@ MODES = ("standard", "com", "proposed")
 SWING_CONTACT_HOLD = 0.02
 
 
-#: ``WBCConfig.joint_ranges`` of BRUCE's controller (``ControllerConfig.wbc``): the hip yaws held within +-0.6 rad
-#: by the joint-limit task, the mechanical stop being +-pi/2. A walking gait turning at 0.5 rad/s keeps them
-#: within about 0.25 rad; every fall of the heading-frame soak went through a hip yaw at its stop, turned there by
-#: the QP using the swing leg as a reaction wheel for the base's yaw (docs/walking_diagnosis.md, section 23).
+#: ``WBCConfig.joint_ranges`` that hold BRUCE's hip yaws within +-0.6 rad by the joint-limit task (the mechanical
+#: stop being +-pi/2); an option, not ``ControllerConfig``'s default. Every fall of the heading-frame soak went
+#: through a hip yaw at its stop, turned there by the QP using the swing leg as a reaction wheel for the base's
+#: yaw; with this range proposed walks 25 of the soak's 30 seeds instead of 18. It is not the default because it
+#: makes the baselines' gait worse: their recoveries from sideways pushes turn both feet by 0.7 rad, and walking
+#: under torso pushes standard takes 61 and com 66 of 96 cells instead of 72 and 78 (standard's soak 9 -> 6);
+#: docs/walking_diagnosis.md, section 23.
 BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.6, 0.6), ("hip_yaw_l", -0.6, 0.6))
 
 
@@ -443,7 +446,6 @@ class ControllerConfig:
             kd_swing=40.0,
             w_swing=100.0,
             joint_limit_margin=0.15,
-            joint_ranges=BRUCE_JOINT_RANGES,
             w_joint_limit=1e4,
             w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )
