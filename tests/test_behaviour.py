@@ -514,8 +514,9 @@ def test_proposed_walks_on_after_10N_forward_on_the_torso(onset):
     cut (``PlannerConfig.step_y_slope``, ninth session): measured 6 of 6 onsets walk. With the step box
     without the cut 4 of 6 (the slow test below), with the sixth session's observer use 0 of 6. Over 24 onsets
     of the battery's stride the cut walks 24 of 24 (docs/walking_diagnosis.md, section 20), so all six are
-    asked. With the hip yaws held within +-0.6 rad (``BRUCE_JOINT_RANGES``, an option since the twelfth session)
-    the 2.0 s onset falls at 3.01 s, running forward at ``t_min`` steps with the hip yaws held at the range."""
+    asked. With the hip yaws held within +-0.8 rad (``BRUCE_JOINT_RANGES``, thirteenth session) all six walk;
+    within +-0.6 rad the 2.0 s onset falls at 3.01 s, running forward at ``t_min`` steps with the hip yaws held
+    at the range (docs/walking_diagnosis.md, section 23)."""
     assert _walks_after_10N_forward(None, (onset,)) == [True]
 
 
@@ -840,30 +841,24 @@ def _soak_scenario_fall(name: str, config, duration: float = 10.0):
     return None
 
 
-def _with_hip_yaw_range() -> ControllerConfig:
-    """The controller's defaults with the hip yaws held within +-0.6 rad (``BRUCE_JOINT_RANGES``)."""
-    import dataclasses
-
-    from momentum_wbc.controller import BRUCE_JOINT_RANGES
-
-    base = ControllerConfig()
-    return dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, joint_ranges=BRUCE_JOINT_RANGES))
-
-
 @pytest.mark.parametrize("name", sorted(SOAK_SCENARIOS))
-def test_proposed_walks_the_soaks_pushes_while_turning_with_the_hip_yaw_range(name):
+def test_proposed_walks_the_soaks_pushes_while_turning(name):
     """A torso push while turning (soak seeds 24 and 29): the QP used the swing leg as a reaction wheel for the
     base's yaw, the leg turned to its +-pi/2 hip-yaw stop and BRUCE fell (docs/walking_diagnosis.md, section 23).
-    With the hip yaws held within +-0.6 rad by the joint-limit task (``BRUCE_JOINT_RANGES``, an option: it costs
-    the baselines their sideways-push recoveries) both walk the 10 s; the slow test below checks that with the
-    defaults (the model's hip-yaw limits) they fall (measured at 8.48 s and 7.06 s)."""
-    assert _soak_scenario_fall(name, _with_hip_yaw_range()) is None
+    With the hip yaws held within +-0.8 rad by the joint-limit task (``BRUCE_JOINT_RANGES``, the default) both
+    walk the 10 s; the slow test below checks that with the model's hip-yaw limits they fall (measured at 8.48 s
+    and 7.06 s). The soak's own seed 29 still falls at +-0.8 rad (7.82 s); this loop replays its commands and
+    push as the soak prints them, rounded."""
+    assert _soak_scenario_fall(name, None) is None
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SOAK_SCENARIOS))
-def test_the_soaks_pushes_while_turning_fall_with_the_defaults(name):
-    """The counterfactual of the test above: the defaults, the model's hip-yaw limits (+-pi/2) in the
-    joint-limit task."""
-    assert ControllerConfig().wbc.joint_ranges == ()
-    assert _soak_scenario_fall(name, None) is not None
+def test_the_soaks_pushes_while_turning_fell_without_the_hip_yaw_range(name):
+    """The counterfactual of the test above: the model's hip-yaw limits (+-pi/2) in the joint-limit task."""
+    import dataclasses
+
+    base = ControllerConfig()
+    assert base.wbc.joint_ranges
+    config = dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, joint_ranges=()))
+    assert _soak_scenario_fall(name, config) is not None

@@ -46,14 +46,14 @@ MODES = ("standard", "com", "proposed")
 SWING_CONTACT_HOLD = 0.02
 
 
-#: ``WBCConfig.joint_ranges`` that hold BRUCE's hip yaws within +-0.6 rad by the joint-limit task (the mechanical
-#: stop being +-pi/2); an option, not ``ControllerConfig``'s default. Every fall of the heading-frame soak went
-#: through a hip yaw at its stop, turned there by the QP using the swing leg as a reaction wheel for the base's
-#: yaw; with this range proposed walks 25 of the soak's 30 seeds instead of 18. It is not the default because it
-#: makes the baselines' gait worse: their recoveries from sideways pushes turn both feet by 0.7 rad, and walking
-#: under torso pushes standard takes 61 and com 66 of 96 cells instead of 72 and 78 (standard's soak 9 -> 6);
-#: docs/walking_diagnosis.md, section 23.
-BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.6, 0.6), ("hip_yaw_l", -0.6, 0.6))
+#: ``WBCConfig.joint_ranges`` of BRUCE's controller (``ControllerConfig.wbc``): the hip yaws held within +-0.8 rad
+#: by the joint-limit task, the mechanical stop being +-pi/2. Every fall of the heading-frame soak went through a
+#: hip yaw at its stop, turned there by the QP using the swing leg as a reaction wheel for the base's yaw; the
+#: baselines' recoveries from sideways pushes turn both hip yaws by about 0.7 rad. Measured in all three modes
+#: (soak of 30 seeds; 240 pushed cells), the model's limits -> +-0.8 rad: standard 9 -> 8 seeds, 185 -> 189 cells;
+#: com 9 -> 13, 201 -> 203; proposed 18 -> 22, 223 -> 232. +-0.6 rad gives proposed 25 seeds but costs the
+#: baselines 11-12 of 96 walking cells (docs/walking_diagnosis.md, section 23).
+BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.8, 0.8), ("hip_yaw_l", -0.8, 0.8))
 
 
 def swing_rows_for_yaw(rows, offsets, yaw: float) -> tuple[tuple[int, int], ...]:
@@ -446,6 +446,7 @@ class ControllerConfig:
             kd_swing=40.0,
             w_swing=100.0,
             joint_limit_margin=0.15,
+            joint_ranges=BRUCE_JOINT_RANGES,
             w_joint_limit=1e4,
             w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )

@@ -84,11 +84,12 @@ class WBCConfig:
         joint_ranges: operating ranges of the joint-limit task, ``((joint name, lower, upper), ...)`` [rad]:
             for the joints named the task uses these limits where they lie inside the model's (the model's
             elsewhere), so a joint is held within the range a walking gait needs rather than at its stop. Not
-            in the paper. Empty (default): the model's limits. Holding BRUCE's hip yaws within +-0.6 rad
-            (:data:`momentum_wbc.controller.BRUCE_JOINT_RANGES`) stops the spin through which every fall of the
-            120 s soak went (the QP using the light swing leg as a reaction wheel for the yaw the line foot cannot
-            give: proposed walks 25 of 30 seeds instead of 18), but costs the baselines their sideways-push
-            recoveries, so it is not ``ControllerConfig``'s default (docs/walking_diagnosis.md, section 23).
+            in the paper. Empty (default): the model's limits. BRUCE's controller holds its hip yaws within
+            +-0.8 rad (:data:`momentum_wbc.controller.BRUCE_JOINT_RANGES`): every fall of the 120 s soak went
+            through a hip yaw at its +-pi/2 stop, turned there by the QP using the light swing leg as a reaction
+            wheel for the yaw the line foot cannot give; a range ending at 0.6 rad stops that sooner but also
+            the baselines' recoveries from sideways pushes, which turn the hip yaws by 0.7 rad
+            (docs/walking_diagnosis.md, section 23).
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
         swing_compensation_locks_stops: eq 33 with the joints the joint-limit task holds at full weight (``q +
