@@ -446,12 +446,19 @@ def test_joint_ranges_narrow_the_joint_limit_task(bruce, jit):
         WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", 0.6, -0.6),)), jit=jit)
     with pytest.raises(ValueError, match="joint_ranges"):
         WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=(("hip_yaw_l", 0.6),)), jit=jit)
+    # a list is accepted, and an edit of it in place is seen at the next tick
+    spec = [("hip_yaw_l", -0.6, 0.6)]
+    listed = WeightedWBC(bruce, dataclasses.replace(base, joint_ranges=spec), jit=jit)
+    assert listed._joint_ranges()[1][k] == 0.6
+    spec[0] = ("hip_yaw_l", -0.8, 0.8)
+    assert listed._joint_ranges()[1][k] == 0.8
 
 
 @pytest.mark.parametrize("jit", [False, True])
 def test_orientation_weight_per_axis(bruce, jit):
-    """``WBCConfig.w_orientation`` as (roll, pitch, yaw) row weights: a yaw error is acted on in proportion to
-    the yaw weight alone, and a vector of the wrong size is refused with the field's name."""
+    """``WBCConfig.w_orientation`` as (roll, pitch, yaw) row weights: with a pure yaw error, a scalar equals that
+    weight on every axis, the yaw row's weight alone moves the solution, and a vector of the wrong size is
+    refused with the field's name."""
     _state(bruce, 1)
     stance = np.ones(bruce.n_points, bool)
     yaw_err = CoMReference(pos=bruce.com.copy(), rot=pin.rpy.rpyToMatrix(0.0, 0.0, 0.2) @ bruce.R_base)

@@ -657,7 +657,7 @@ class WeightedWBC:
             JointNotFound: a joint of ``config.joint_ranges`` the robot does not have.
             InputError: an entry that is not ``(name, lower, upper)`` with finite ``lower < upper``.
         """
-        spec = self.config.joint_ranges
+        spec = tuple(self.config.joint_ranges)  # a list is accepted too; a copy, so an edit in place is seen
         cached = self._ranges_cache
         if cached is not None and cached[0] == spec:
             return cached[1], cached[2]
@@ -679,7 +679,7 @@ class WeightedWBC:
                 )  # fmt: skip
             j = robot.joint_index(name)
             lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
-        self._ranges_cache = (tuple(spec), lo, hi)
+        self._ranges_cache = (spec, lo, hi)
         return lo, hi
 
     def _joint_limit_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
