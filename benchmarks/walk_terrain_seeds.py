@@ -21,6 +21,7 @@ import sys
 import numpy as np
 
 from momentum_wbc.controller import ControllerConfig
+from momentum_wbc.observer import ObserverConfig
 from momentum_wbc.planner.trim import GaitTrim
 from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults
 
@@ -28,11 +29,11 @@ LOGGER = logging.getLogger("walk_terrain_seeds")
 
 
 def _value(text: str):
-    """A literal, or a config object built from literals (``GaitTrim()``, ``GaitTrim(speeds=(0.0,), ...)``)."""
+    """A literal, or a config object built from literals (``GaitTrim()``, ``ObserverConfig(bandwidth=80.0)``)."""
     try:
         return ast.literal_eval(text)
     except ValueError:
-        return eval(text, {"__builtins__": {}}, {"GaitTrim": GaitTrim, "inf": math.inf})  # noqa: S307
+        return eval(text, {"__builtins__": {}}, {"GaitTrim": GaitTrim, "ObserverConfig": ObserverConfig, "inf": math.inf})  # noqa: S307
 
 
 def make_config(overrides: str, base: ControllerConfig | None = None) -> ControllerConfig:
