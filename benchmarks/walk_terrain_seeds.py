@@ -33,7 +33,8 @@ def _value(text: str):
     try:
         return ast.literal_eval(text)
     except ValueError:
-        return eval(text, {"__builtins__": {}}, {"GaitTrim": GaitTrim, "ObserverConfig": ObserverConfig, "inf": math.inf})  # noqa: S307
+        names = {"GaitTrim": GaitTrim, "ObserverConfig": ObserverConfig, "inf": math.inf}
+        return eval(text, {"__builtins__": {}}, names)  # noqa: S307
 
 
 def make_config(overrides: str, base: ControllerConfig | None = None) -> ControllerConfig:
