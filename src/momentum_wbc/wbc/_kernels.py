@@ -17,9 +17,9 @@ import numpy as np
 from .._jit import njit
 
 # Indices of the scalar parameter vector ``prm`` of build_qp.
-P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_W_ORI, P_FZ_MIN, P_FZ_MAX, P_K_AM, P_KD_STANCE, N_PRM = range(10)
+P_KP_SWING, P_KD_SWING, P_W_SWING, P_W_STANCE, P_FZ_MIN, P_FZ_MAX, P_K_AM, P_KD_STANCE, N_PRM = range(9)
 # Offsets of the gain vector ``gains`` of build_qp: kp_com (6), kd_com (6), w_com (6), kp_orientation (3),
-# kd_orientation (3), w_orientation (3: the orientation rows' weights; ``prm[P_W_ORI]`` holds their largest).
+# kd_orientation (3), w_orientation (3: the orientation rows' weights).
 G_KP_COM, G_KD_COM, G_W_COM, G_KP_ORI, G_KD_ORI, G_W_ORI, N_GAINS = 0, 6, 12, 18, 21, 24, 27
 
 

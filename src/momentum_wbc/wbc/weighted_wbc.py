@@ -593,7 +593,7 @@ class WeightedWBC:
             ) from err
         prm = self._prm
         prm[:] = (
-            cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, float(np.max(gains[24:27])), cfg.fz_min, cfg.fz_max,
+            cfg.kp_swing, cfg.kd_swing, cfg.w_swing, cfg.w_stance, cfg.fz_min, cfg.fz_max,
             cfg.k_angular_momentum, cfg.kd_stance,
         )  # fmt: skip
         momentum = cfg.angular_task == "momentum"
