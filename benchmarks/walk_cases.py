@@ -91,6 +91,7 @@ def _install_recorder():
                 *(self.path if getattr(self, "path", None) is not None else (np.nan, np.nan)),
                 *(g.command if hasattr(g, "command") else command)[:2],
                 *getattr(self, "force_shift", (np.nan, np.nan)),
+                *getattr(self, "cop_shift", (np.nan, np.nan)),
             ]
             _Recorder.rows.append(row)
             return out
@@ -101,7 +102,7 @@ def _install_recorder():
 REC_COLS = ["t", "plan_px", "plan_py", "plan_T", "dcm_end_x", "dcm_end_y", "plan_found", "vcorr_x",
             "vcorr_y",
             "tau_sat", "anchor_x", "anchor_y", "heading", "cmd_vx", "cmd_vy", "cmd_wz", "drift_x",
-            "drift_y", "path_x", "path_y", "gcmd_vx", "gcmd_vy", "ff_x", "ff_y"]  # fmt: skip
+            "drift_y", "path_x", "path_y", "gcmd_vx", "gcmd_vy", "ff_x", "ff_y", "cop_x", "cop_y"]  # fmt: skip
 
 
 def run_case(case, controller, duration, onset, force=None, out=None, seed=0, controller_config=None):

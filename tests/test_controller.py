@@ -329,3 +329,57 @@ def test_the_feedforwards_leg_estimates_pass_the_com_observers_transfer_function
     _, y = signal.step((num, den), T=t)
     assert np.allclose(matched / force, y[:, None], atol=0.02)  # the ZOH of one sample against the continuous
     assert np.allclose(matched[:, 0], np.array(via_momentum), atol=1e-9)
+
+
+def test_ankle_dcm_gain_is_validated(bruce):
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="ankle_dcm_gain"):
+            BipedController(bruce, config=ControllerConfig(ankle_dcm_gain=bad))
+
+
+@pytest.mark.parametrize("mode", ["standard", "com", "proposed"])
+def test_ankle_dcm_gain_moves_the_com_references_cop_inside_the_foot(bruce, mode):
+    """``ankle_dcm_gain``: walking in place in MuJoCo, the CoM reference's CoP shift ``delta`` is zero across
+    BRUCE's line foot, ``a + delta`` (``a`` the compensated force's CoP part) stays within the toe-heel extent of
+    FACTS.md less the margin, and the reference's horizontal acceleration is the LIPM's about the shifted CoP."""
+    cfg = ControllerConfig(ankle_dcm_gain=2.0)
+    plant = MujocoPlant(bruce)
+    plant.reset(bruce.stand_configuration())
+    ctl = BipedController(bruce, mode=mode, config=cfg)
+    h = 0.5 * 0.085 - cfg.force_feedforward_margin  # FACTS.md: toe and heel 0.085 m apart
+    k = 1.0 / (bruce.mass * ctl.omega**2)
+    checked = clipped = 0
+    for _ in range(int(2.0 / cfg.dt)):
+        t = plant.time
+        if t >= 0.3:
+            ctl.start_walking(t)
+        q, v = plant.state()
+        f_st = ctl._f_stance
+        tau, _, _, info = ctl.step(t, q, v, plant.contacts())
+        plant.step(tau, 2)
+        g = ctl.gait
+        if not g.walking or g.swing_side is None or info["plan"] is None:
+            continue
+        st = ("right", "left").index(g.stance_side)
+        R = bruce.foot_rot[st]
+        c, s = R[0, 0], R[1, 0]
+        c, s = c / math.hypot(c, s), s / math.hypot(c, s)
+        dx, dy = ctl.cop_shift
+        along, across = c * dx + s * dy, -s * dx + c * dy
+        a = min(max(k * (c * f_st[0] + s * f_st[1]), -h), h)
+        assert abs(across) < 1e-12
+        assert -h - 1e-9 <= a + along <= h + 1e-9
+        # the reference's horizontal acceleration is the LIPM's about the shifted CoP
+        com = info["com_ref"].pos
+        acc = info["com_ref"].acc
+        p0 = g.stance_anchor
+        assert acc[:2] == pytest.approx(ctl.omega**2 * (com[:2] - p0[:2] - np.array(ctl.cop_shift)), abs=1e-9)
+        checked += 1
+        clipped += abs(a + along) > h - 1e-9
+    assert checked > 500 and clipped < checked
+    assert not plant.has_warnings()
+
+
+def test_ankle_dcm_gain_off_keeps_the_lipm_reference(bruce):
+    coms, ctl, _ = _run(bruce, "proposed", 1.0, walk_at=0.3)
+    assert ctl.config.ankle_dcm_gain == 0.0 and ctl.cop_shift == (0.0, 0.0)

@@ -391,6 +391,15 @@ class ControllerConfig:
             the left stance foot, the following steps at the 0.20 m width bound). Mode ``"com"`` has no eq 33:
             proposed without it (``compensate_swing=False``) gains from the lateral lean as com does (left /
             right of 12: 5 / 7 -> 9 / 10), with it loses (10 / 10 -> 7 / 7); that interaction is not traced.
+        ankle_dcm_gain: the CoM task's CoP inside the stance foot follows the DCM error (not in the paper; issue
+            #12). The walking CoM reference is the LIPM about the stance foot's centre (eq 18), so the foot's
+            length is used only by the compensated force. With a gain ``G > 0`` the reference's CoP moves to
+            ``p_0 + delta``, ``delta = G (xi + u - xi_nom(t))`` in the stance foot's frame, clipped to the
+            contact-point extent less ``force_feedforward_margin`` and less the part the compensated force
+            takes (``a`` of ``force_feedforward``). ``xi + u`` is the DCM the planner is given and ``xi_nom(t) =
+            p_0 + b_nom e^{omega t}`` the nominal gait's DCM (eq 22's offset ``b_nom`` of this step). ``G = 1
+            + k / omega`` makes the error decay at rate ``k`` while the CoP is inside the foot (the ankle
+            strategy of DCM tracking) and leaves the planner to step for the rest. 0 (default): off.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
@@ -437,6 +446,7 @@ class ControllerConfig:
     force_feedforward_limit: float = 0.15
     force_feedforward_matched: bool = True
     force_feedforward_lateral: bool | None = None
+    ankle_dcm_gain: float = 0.0
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -500,6 +510,8 @@ class BipedController:
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
         if config.stance_compensation_source not in ("leg", "com_wrench"):
             raise InputError("stance_compensation_source must be 'leg' or 'com_wrench'")
+        if not (math.isfinite(config.ankle_dcm_gain) and config.ankle_dcm_gain >= 0.0):
+            raise InputError(f"ankle_dcm_gain={config.ankle_dcm_gain!r} but must be a finite gain >= 0")
         delay = config.actuation_delay_ticks
         if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
             raise InputError(f"actuation_delay_ticks={delay!r} but must be an int >= 0")
@@ -551,6 +563,8 @@ class BipedController:
         self._lift_off_xy: tuple[float, float] | None = None  # the swing foot's lift-off point (world x, y)
         self._f_plan: tuple[float, float] | None = None  # the CoM-wrench observer's force (world x, y) [N]
         self._f_comp = (0.0, 0.0)  # the force the CoM task compensates (world x, y) [N]
+        self._f_stance = (0.0, 0.0)  # the CoM task's compensation as applied last tick (world x, y) [N]
+        self.cop_shift = (0.0, 0.0)  # config.ankle_dcm_gain: the CoM reference's CoP shift (world x, y) [m]
         self._ff_k = 1.0 / (robot.mass * self.omega**2)
         lat = cfg.force_feedforward_lateral
         self._ff_lateral = (mode == "com") if lat is None else bool(lat)  # config.force_feedforward_lateral
@@ -998,7 +1012,38 @@ class BipedController:
             g.T = float(plan.T)
             g.target = plan.footholds[0].copy()
             g.target_yaw = float(plan.yaws[0])
+        if cfg.ankle_dcm_gain > 0.0:
+            self.cop_shift = self._ankle_shift(xi_x + ux, xi_y + uy, t_in)
         return time.perf_counter() - tp
+
+    def _ankle_shift(self, xi_x: float, xi_y: float, t_in: float) -> tuple[float, float]:
+        """``config.ankle_dcm_gain``: the CoP shift ``delta`` of the CoM reference (world x, y) [m].
+
+        ``delta = G (xi - xi_nom(t))`` with ``xi_nom(t) = p_0 + R(psi) b_nom e^{omega t}`` (eq 22's nominal offset
+        of this step, eq 21's intra-step DCM), in the stance foot's frame, clipped per axis to the contact
+        points' half extent ``h`` (less ``force_feedforward_margin``) shifted by the compensated force's own
+        CoP part ``a = clip(f_c / (m omega^2), -h, h)``, so that ``a + delta`` stays inside ``[-h, h]``.
+        """
+        g, nom = self.gait, self.planner._nominal
+        if nom is None:
+            return 0.0, 0.0
+        hd = g.heading
+        bx, by = nom.offset(g.stance_side)
+        e = math.exp(self.omega * t_in)
+        ch, sh = math.cos(hd), math.sin(hd)
+        a = g.stance_anchor
+        ex = xi_x - (float(a[0]) + (ch * bx - sh * by) * e)
+        ey = xi_y - (float(a[1]) + (sh * bx + ch * by) * e)
+        fyaw = self._foot_yaw(FEET.index(g.stance_side))
+        c, s = math.cos(fyaw), math.sin(fyaw)
+        G, k = self.config.ankle_dcm_gain, self._ff_k
+        fc = self._f_stance
+        out = []
+        for (u, v), h in zip(((c, s), (-s, c)), self._cop_half, strict=True):
+            ac = min(max(k * (u * fc[0] + v * fc[1]), -h), h)
+            out.append(min(max(G * (u * ex + v * ey), -h - ac), h - ac))
+        dx, dy = out
+        return c * dx - s * dy, s * dx + c * dy
 
     def _hip_at_touchdown(self, t_in: float, fx: float, fy: float) -> tuple[float, float] | None:
         """The swing hip's horizontal position at the planned touchdown (world x, y) [m], for ``planner.leg_reach``.
@@ -1077,6 +1122,7 @@ class BipedController:
             com, vcom = robot.com, robot.vcom
             cx, cy = float(com[0]), float(com[1])
             cop = g.stance_anchor
+            dcx, dcy = self.cop_shift
             w2 = self.omega**2
             # A yaw reference that jumped at every touchdown left the torso 0.35 rad behind the feet when turning
             # at 0.5 rad/s (docs/walking_diagnosis.md).
@@ -1089,7 +1135,7 @@ class BipedController:
             com_ref = CoMReference(
                 np.array((cx, cy, float(cop[2]) + cfg.com_height)),
                 np.array((float(vcom[0]), float(vcom[1]), 0.0)),
-                np.array((w2 * (cx - float(cop[0])), w2 * (cy - float(cop[1])), 0.0)),
+                np.array((w2 * (cx - float(cop[0]) - dcx), w2 * (cy - float(cop[1]) - dcy), 0.0)),
                 _rotz(yaw_ref),
                 np.array((0.0, 0.0, yaw_rate)) if yaw_rate != 0.0 else self._zero3,
                 self._zero3,
@@ -1217,6 +1263,9 @@ class BipedController:
         _observer_sums(obs_info)  # logging, after the stage's clock
         if tau_st is not None:  # the CoM task's compensation as applied (after the filter and the hold)
             obs_info["stance_compensation"] = tau_st[:6]
+            self._f_stance = (float(tau_st[0]), float(tau_st[1]))
+        else:
+            self._f_stance = (0.0, 0.0)
         if tau_sw is not None:  # the swing task's (eq 33) as applied (after swing_contact_hold)
             obs_info["swing_compensation"] = tau_sw[:6]
         if self.force_feedforward and self.com_observer is not None:  # for the next tick's planner
