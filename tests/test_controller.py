@@ -335,20 +335,26 @@ def test_ankle_dcm_gain_is_validated(bruce):
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="ankle_dcm_gain"):
             BipedController(bruce, config=ControllerConfig(ankle_dcm_gain=bad))
+    with pytest.raises(ValueError, match="ankle_dcm_reference"):
+        BipedController(bruce, config=ControllerConfig(ankle_dcm_gain=1.0, ankle_dcm_reference="capture"))
 
 
-@pytest.mark.parametrize("mode", ["standard", "com", "proposed"])
-def test_ankle_dcm_gain_moves_the_com_references_cop_inside_the_foot(bruce, mode):
+@pytest.mark.parametrize("mode,reference", [("standard", "nominal"), ("com", "plan"), ("proposed", "nominal"),
+                                            ("proposed", "plan")])  # fmt: skip
+def test_ankle_dcm_gain_moves_the_com_references_cop_inside_the_foot(bruce, mode, reference):
     """``ankle_dcm_gain``: walking in place in MuJoCo, the CoM reference's CoP shift ``delta`` is zero across
     BRUCE's line foot, ``a + delta`` (``a`` the compensated force's CoP part) stays within the toe-heel extent of
-    FACTS.md less the margin, and the reference's horizontal acceleration is the LIPM's about the shifted CoP."""
-    cfg = ControllerConfig(ankle_dcm_gain=2.0)
+    FACTS.md less the margin, and the reference's horizontal acceleration is the LIPM's about the shifted CoP.
+    With the plan's residual as the error, unpushed steps in place shift the CoP by under 3 mm (99th
+    percentile; measured 0.1 mm median, 1.4 mm largest over 1-3 s)."""
+    cfg = ControllerConfig(ankle_dcm_gain=2.0, ankle_dcm_reference=reference)
     plant = MujocoPlant(bruce)
     plant.reset(bruce.stand_configuration())
     ctl = BipedController(bruce, mode=mode, config=cfg)
     h = 0.5 * 0.085 - cfg.force_feedforward_margin  # FACTS.md: toe and heel 0.085 m apart
     k = 1.0 / (bruce.mass * ctl.omega**2)
-    checked = clipped = 0
+    checked = clipped = moved = 0
+    shifts = []
     for _ in range(int(2.0 / cfg.dt)):
         t = plant.time
         if t >= 0.3:
@@ -376,7 +382,11 @@ def test_ankle_dcm_gain_moves_the_com_references_cop_inside_the_foot(bruce, mode
         assert acc[:2] == pytest.approx(ctl.omega**2 * (com[:2] - p0[:2] - np.array(ctl.cop_shift)), abs=1e-9)
         checked += 1
         clipped += abs(a + along) > h - 1e-9
-    assert checked > 500 and clipped < checked
+        moved += abs(along) > 1e-4
+        shifts.append(abs(along))
+    assert checked > 500 and clipped < checked and moved > 0
+    if reference == "plan":  # no push, no bound binding: eq 23 leaves (almost) no offset residual
+        assert np.percentile(shifts, 99) < 0.003
     assert not plant.has_warnings()
 
 

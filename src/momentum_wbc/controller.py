@@ -400,6 +400,11 @@ class ControllerConfig:
             p_0 + b_nom e^{omega t}`` the nominal gait's DCM (eq 22's offset ``b_nom`` of this step). ``G = 1
             + k / omega`` makes the error decay at rate ``k`` while the CoP is inside the foot (the ankle
             strategy of DCM tracking) and leaves the planner to step for the rest. 0 (default): off.
+        ankle_dcm_reference: the error ``ankle_dcm_gain`` acts on: ``"nominal"`` (above) or ``"plan"``: the
+            step plan's DCM-offset residual ``b_1 - R_1 b_nom`` (eq 23's first offset against its nominal) turned
+            into the CoP shift that removes it by the planned touchdown, ``(b_1 - R_1 b_nom) / (e^{omega tau} -
+            1)`` with ``tau`` the time left; with eq 23's weights (``W_b`` 100 against ``W_l`` 1) the residual
+            is non-zero mostly where a bound of the plan binds.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
@@ -447,6 +452,7 @@ class ControllerConfig:
     force_feedforward_matched: bool = True
     force_feedforward_lateral: bool | None = None
     ankle_dcm_gain: float = 0.0
+    ankle_dcm_reference: str = "nominal"
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -510,6 +516,8 @@ class BipedController:
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
         if config.stance_compensation_source not in ("leg", "com_wrench"):
             raise InputError("stance_compensation_source must be 'leg' or 'com_wrench'")
+        if config.ankle_dcm_reference not in ("nominal", "plan"):
+            raise InputError(f"ankle_dcm_reference={config.ankle_dcm_reference!r} but must be 'nominal' or 'plan'")
         if not (math.isfinite(config.ankle_dcm_gain) and config.ankle_dcm_gain >= 0.0):
             raise InputError(f"ankle_dcm_gain={config.ankle_dcm_gain!r} but must be a finite gain >= 0")
         delay = config.actuation_delay_ticks
@@ -1019,21 +1027,37 @@ class BipedController:
     def _ankle_shift(self, xi_x: float, xi_y: float, t_in: float) -> tuple[float, float]:
         """``config.ankle_dcm_gain``: the CoP shift ``delta`` of the CoM reference (world x, y) [m].
 
-        ``delta = G (xi - xi_nom(t))`` with ``xi_nom(t) = p_0 + R(psi) b_nom e^{omega t}`` (eq 22's nominal offset
-        of this step, eq 21's intra-step DCM), in the stance foot's frame, clipped per axis to the contact
+        ``ankle_dcm_reference="nominal"``: ``delta = G (xi - xi_nom(t))`` with ``xi_nom(t) = p_0 + R(psi) b_nom
+        e^{omega t}`` (eq 22's nominal offset of this step, eq 21's intra-step DCM). ``"plan"``: ``delta = G (b_1 -
+        R_1 b_nom) / (e^{omega tau} - 1)``, the CoP shift that moves eq 21's DCM at the planned touchdown (``tau``
+        from now) by the plan's own offset residual, so it acts only where the planner's bounds leave one. Then,
+        in the stance foot's frame, clipped per axis to the contact
         points' half extent ``h`` (less ``force_feedforward_margin``) shifted by the compensated force's own
         CoP part ``a = clip(f_c / (m omega^2), -h, h)``, so that ``a + delta`` stays inside ``[-h, h]``.
         """
         g, nom = self.gait, self.planner._nominal
         if nom is None:
             return 0.0, 0.0
-        hd = g.heading
-        bx, by = nom.offset(g.stance_side)
-        e = math.exp(self.omega * t_in)
-        ch, sh = math.cos(hd), math.sin(hd)
         a = g.stance_anchor
-        ex = xi_x - (float(a[0]) + (ch * bx - sh * by) * e)
-        ey = xi_y - (float(a[1]) + (sh * bx + ch * by) * e)
+        if self.config.ankle_dcm_reference == "plan":
+            plan = self.last_plan
+            if plan is None:
+                return 0.0, 0.0
+            bx, by = nom.offset(plan.sides[0])
+            y1 = float(plan.yaws[0])
+            c1, s1 = math.cos(y1), math.sin(y1)
+            b1 = plan.offsets[0]
+            tau = max(g.T - t_in, self.config.dt)
+            d = math.exp(self.omega * tau) - 1.0
+            ex = (float(b1[0]) - (c1 * bx - s1 * by)) / d
+            ey = (float(b1[1]) - (s1 * bx + c1 * by)) / d
+        else:
+            hd = g.heading
+            bx, by = nom.offset(g.stance_side)
+            e = math.exp(self.omega * t_in)
+            ch, sh = math.cos(hd), math.sin(hd)
+            ex = xi_x - (float(a[0]) + (ch * bx - sh * by) * e)
+            ey = xi_y - (float(a[1]) + (sh * bx + ch * by) * e)
         fyaw = self._foot_yaw(FEET.index(g.stance_side))
         c, s = math.cos(fyaw), math.sin(fyaw)
         G, k = self.config.ankle_dcm_gain, self._ff_k
