@@ -393,3 +393,30 @@ def test_ankle_dcm_gain_moves_the_com_references_cop_inside_the_foot(bruce, mode
 def test_ankle_dcm_gain_off_keeps_the_lipm_reference(bruce):
     coms, ctl, _ = _run(bruce, "proposed", 1.0, walk_at=0.3)
     assert ctl.config.ankle_dcm_gain == 0.0 and ctl.cop_shift == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("mode", ["com", "proposed"])
+def test_observer_contact_gate_reads_free_fall_as_no_external_force(bruce, mode):
+    """``observer_contact_gate``: BRUCE dropped from 0.5 m above its stance while the standing controller loads
+    its feet. In free fall the only external force is gravity, which the CoM-wrench observer models, so the truth
+    is a zero external force. The paper's observer takes the WBC's ground forces as applied and reads their
+    absence as a downward force of about the robot's weight; with the switches all open, the gated one reads
+    nothing."""
+    out = {}
+    for gate in (False, True):
+        plant = MujocoPlant(bruce)
+        q0 = bruce.stand_configuration().copy()
+        q0[2] += 0.5
+        plant.reset(q0)
+        ctl = BipedController(bruce, mode=mode, config=ControllerConfig(observer_contact_gate=gate))
+        while plant.time < 0.25:  # 0.32 s to the ground
+            q, v = plant.state()
+            contacts = plant.contacts()
+            tau, _, _, info = ctl.step(plant.time, q, v, contacts)
+            plant.step(tau, 2)
+        assert not contacts.any()
+        out[gate] = np.asarray(info["observer"]["com_wrench"][:3], dtype=float)
+    weight = bruce.mass * 9.81
+    assert out[False][2] < -0.9 * weight  # the phantom: the QP's support that did not act
+    # measured: 1.5-2.2 N (of 43.7), growing from 0.1 s as the legs swing; not traced further
+    assert np.abs(out[True]).max() < 0.1 * weight

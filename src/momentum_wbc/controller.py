@@ -405,6 +405,12 @@ class ControllerConfig:
             into the CoP shift that removes it by the planned touchdown, ``(b_1 - R_1 b_nom) / (e^{omega tau} -
             1)`` with ``tau`` the time left; with eq 23's weights (``W_b`` 100 against ``W_l`` 1) the residual
             is non-zero mostly where a bound of the plan binds.
+        observer_contact_gate: the observers' ground forces (the WBC's, as in the paper: no force sensor) are
+            zero at the contact points whose switches were open at both ends of the period (not in the paper;
+            issue #12). The paper's observers take the QP's forces as applied; when a loaded stance foot
+            bounces, the force that did not act reads as an external force on the CoM (-40 N within 0.1 s in
+            the soak's seed 16, docs/walking_diagnosis.md, section 24) and the CoM task and the planner act on
+            it. False (default): the paper's.
         leg_observer: the leg observer's points and formulation (its ``observer`` field is replaced by
             ``observer`` above). Default ``formulation="exact"``: the joint rows of the full generalized
             momentum, which cost the same as eq 5's decoupled leg momentum and do not see the base's rotation
@@ -453,6 +459,7 @@ class ControllerConfig:
     force_feedforward_lateral: bool | None = None
     ankle_dcm_gain: float = 0.0
     ankle_dcm_reference: str = "nominal"
+    observer_contact_gate: bool = False
     swing_target_ground: str = "lower"
     standing_kp: float = 100.0
     standing_kd: float = 50.0
@@ -598,6 +605,7 @@ class BipedController:
         self._cmd_heading = 0.0  # the shaped yaw-rate command integrated in time since the lift-off [rad]
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
+        self._contacts_prev = np.ones(robot.n_points, dtype=bool)  # config.observer_contact_gate
         # config.actuation_delay_ticks: the generalized accelerations of the torques still pending, oldest first
         self._pending_acc = [np.zeros(robot.nv) for _ in range(int(self.config.actuation_delay_ticks))]
         self._initialized = False
@@ -1210,15 +1218,21 @@ class BipedController:
         through touchdown impacts (``stance_compensation_bandwidth``, ``stance_touchdown_hold``).
         """
         robot, cfg = self.robot, self.config
+        forces = self._forces_prev
+        if cfg.observer_contact_gate:  # the WBC's force on a point whose switch was open over the period is 0
+            touched = contacts | self._contacts_prev
+            self._contacts_prev = contacts.copy()
+            if not touched.all():
+                forces = forces * touched[:, None]
         if self.leg_observer is not None:
             # A foot counts as in contact for the observer when the gait says stance or its switches touch: at
             # lift-off the ground force decays over a few ms while the WBC's force on that foot is already 0,
             # and that difference must not be read as a swing-leg disturbance.
-            est = self.leg_observer.update(self._tau_prev, self._forces_prev, stance_mask | contacts)
+            est = self.leg_observer.update(self._tau_prev, forces, stance_mask | contacts)
             info = {"leg": est}
             tau_st = est.tau_ext_stance if cfg.compensate_stance else None
             if self.com_observer is not None:  # the planner's force, or stance_compensation_source="com_wrench"
-                w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
+                w_hat = self.com_observer.update_from_model(robot, forces)
                 info["com_wrench" if cfg.stance_compensation_source == "com_wrench" else "planner_wrench"] = w_hat
                 if tau_st is not None and cfg.stance_compensation_source == "com_wrench":
                     tau_st = np.zeros(robot.nv)
@@ -1232,7 +1246,7 @@ class BipedController:
                 tau_sw = self._swing_contact_hold(t, contacts, tau_sw)
             return tau_st, tau_sw, info
         if self.com_observer is not None:
-            w_hat = self.com_observer.update_from_model(robot, self._forces_prev)
+            w_hat = self.com_observer.update_from_model(robot, forces)
             tau_st = np.zeros(robot.nv)
             tau_st[:6] = w_hat
             return tau_st, None, {"com_wrench": w_hat, "f_hat_ext": w_hat[:3].copy()}
