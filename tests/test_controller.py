@@ -400,8 +400,8 @@ def test_observer_contact_gate_reads_free_fall_as_no_external_force(bruce, mode)
     """``observer_contact_gate``: BRUCE dropped from 0.5 m above its stance while the standing controller loads
     its feet. In free fall the only external force is gravity, which the CoM-wrench observer models, so the truth
     is a zero external force. The paper's observer takes the WBC's ground forces as applied and reads their
-    absence as a downward force of about the robot's weight; with the switches all open, the gated one reads
-    nothing."""
+    absence as a downward force (measured -109 N at 0.25 s, 2.5 times the weight: the QP asks more support as the
+    CoM falls away from its reference); with the switches all open, the gated one reads almost nothing."""
     out = {}
     for gate in (False, True):
         plant = MujocoPlant(bruce)

@@ -1039,18 +1039,16 @@ class BipedController:
         e^{omega t}`` (eq 22's nominal offset of this step, eq 21's intra-step DCM). ``"plan"``: ``delta = G (b_1 -
         R_1 b_nom) / (e^{omega tau} - 1)``, the CoP shift that moves eq 21's DCM at the planned touchdown (``tau``
         from now) by the plan's own offset residual, so it acts only where the planner's bounds leave one. Then,
-        in the stance foot's frame, clipped per axis to the contact
-        points' half extent ``h`` (less ``force_feedforward_margin``) shifted by the compensated force's own
-        CoP part ``a = clip(f_c / (m omega^2), -h, h)``, so that ``a + delta`` stays inside ``[-h, h]``.
+        in the stance foot's frame, clipped per axis to the contact points' half extent ``h`` (less
+        ``force_feedforward_margin``) shifted by the compensated force's own CoP part ``a = clip(f_c / (m
+        omega^2), -h, h)``, so that ``a + delta`` stays inside ``[-h, h]``.
         """
-        g, nom = self.gait, self.planner._nominal
-        if nom is None:
+        g, plan = self.gait, self.last_plan
+        if plan is None:
             return 0.0, 0.0
+        nom = plan.nominal
         a = g.stance_anchor
         if self.config.ankle_dcm_reference == "plan":
-            plan = self.last_plan
-            if plan is None:
-                return 0.0, 0.0
             bx, by = nom.offset(plan.sides[0])
             y1 = float(plan.yaws[0])
             c1, s1 = math.cos(y1), math.sin(y1)
@@ -1301,9 +1299,8 @@ class BipedController:
         _observer_sums(obs_info)  # logging, after the stage's clock
         if tau_st is not None:  # the CoM task's compensation as applied (after the filter and the hold)
             obs_info["stance_compensation"] = tau_st[:6]
-            self._f_stance = (float(tau_st[0]), float(tau_st[1]))
-        else:
-            self._f_stance = (0.0, 0.0)
+        if self.config.ankle_dcm_gain > 0.0:  # its CoP part bounds the next tick's ankle shift
+            self._f_stance = (float(tau_st[0]), float(tau_st[1])) if tau_st is not None else (0.0, 0.0)
         if tau_sw is not None:  # the swing task's (eq 33) as applied (after swing_contact_hold)
             obs_info["swing_compensation"] = tau_sw[:6]
         if self.force_feedforward and self.com_observer is not None:  # for the next tick's planner
