@@ -1047,7 +1047,6 @@ class BipedController:
         if plan is None:
             return 0.0, 0.0
         nom = plan.nominal
-        a = g.stance_anchor
         if self.config.ankle_dcm_reference == "plan":
             bx, by = nom.offset(plan.sides[0])
             y1 = float(plan.yaws[0])
@@ -1058,7 +1057,7 @@ class BipedController:
             ex = (float(b1[0]) - (c1 * bx - s1 * by)) / d
             ey = (float(b1[1]) - (s1 * bx + c1 * by)) / d
         else:
-            hd = g.heading
+            hd, a = g.heading, g.stance_anchor
             bx, by = nom.offset(g.stance_side)
             e = math.exp(self.omega * t_in)
             ch, sh = math.cos(hd), math.sin(hd)
