@@ -9,7 +9,8 @@ Cases: ``inplace``, ``step02``, ``step03``, ``ramp04``, ``turn``, ``torso_fwd``,
 ``torso_left``, ``torso_right``, ``torso_fl``, ``torso_br`` (6.5 N at 45 deg while walking), ``place_fwd``,
 ``place_back``, ``place_left``, ``place_right``, ``place_fl``, ``place_fr`` (the torso pushes while stepping in
 place; docs/walking_diagnosis.md, section 21), ``side_push_right``, ``side_push_left`` (8 N for 0.5 s while
-walking 0.12 m/s to the left; section 22), ``swing_fwd``, ``swing_back`` (and the command cases of ``CASES``);
+walking 0.12 m/s to the left; section 22), ``back_push_fwd``, ``back_turn_push_fwd`` (8 N forward for 0.7 s while
+walking 0.2 m/s backward, straight or turning at 0.3 rad/s; section 25), ``swing_fwd``, ``swing_back`` (and the command cases of ``CASES``);
 ``--force`` overrides the push magnitude.
 Each run writes ``CASE_CONTROLLER_ONSET.npz`` (the scenario log plus the planner's foothold, T, DCM, the
 velocity correction, the torque saturation) and prints one summary line.
@@ -55,6 +56,10 @@ CASES = {
     # walking sideways to the left (the soak's lateral falls: a push to the right against a leftward command)
     "side_push_right": ((0.0, 0.12, 0.0), 1e-3, "torso", (0.0, -1.0, 0.0), 8.0, 0.5),
     "side_push_left": ((0.0, 0.12, 0.0), 1e-3, "torso", (0.0, 1.0, 0.0), 8.0, 0.5),
+    # walking backward, pushed forward (twelve of the soak's thirteen falls over seeds 0-59 were forward torso
+    # pushes, eight of them while walking backward: docs/walking_diagnosis.md, section 25)
+    "back_push_fwd": ((-0.2, 0.0, 0.0), 1.0, "torso", (1.0, 0.0, 0.0), 8.0, 0.7),
+    "back_turn_push_fwd": ((-0.2, 0.0, 0.3), 1.0, "torso", (1.0, 0.0, 0.0), 8.0, 0.7),
     "swing_fwd": ((0.2, 0.0, 0.0), 1.0, "swing_foot", (1.0, 0.0, 0.0), 8.0, 0.2),
     "swing_back": ((0.2, 0.0, 0.0), 1.0, "swing_foot", (-1.0, 0.0, 0.0), 5.0, 0.2),
 }

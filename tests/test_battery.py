@@ -57,6 +57,11 @@ def test_battery_cases_cover_the_issue_list():
     assert len(place) == 16  # the torso group's pushes while stepping in place
     cfg = case_config(BatteryConfig(), place[0], "proposed")
     assert tuple(cfg.command) == (0.0, 0.0, 0.0) and cfg.push is not None and cfg.push.force[0] == 10.0
+    # forward pushes against a backward walk (the soak's weak case): 8 N and 10 N at each onset
+    back = [c for c in cases(BatteryConfig()) if c.group == "backward"]
+    assert len(back) == 8
+    cfg = case_config(BatteryConfig(), back[0], "proposed")
+    assert tuple(cfg.command) == (-0.2, 0.0, 0.0) and cfg.push.force[0] == 8.0 and cfg.push.duration == 0.7
 
 
 def test_battery_short_runs_and_writes(tmp_path, capsys):

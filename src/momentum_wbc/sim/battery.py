@@ -7,6 +7,9 @@ Groups of cases (issues 12 and 13; the targets are in docs/results.md):
   walks and is told to stop;
 * ``torso``: pushes on the base while walking at 0.2 m/s, forward/backward 10 N for 0.7 s and sideways 8 N for
   0.5 s, at ``len(onsets)`` onsets spread over one gait cycle (two steps);
+* ``backward``: 8 N and 10 N forward on the base for 0.7 s while walking 0.2 m/s backward, at the same onsets: the
+  soak's weak case (twelve of its thirteen falls over seeds 0-59 were forward torso pushes, eight of them while
+  walking backward; docs/walking_diagnosis.md, section 25);
 * ``swing``: 0.2 s pushes on the right swing foot, released at touchdown (10 N forward at three onsets in the
   swing, 5 N backward);
 * ``terrain``: 1 cm boards, 2 cm boards and the paper's complex test (5/10 mm boards + 10 N backward on the
@@ -39,7 +42,7 @@ from .sweep import CONTROLLERS
 
 LOGGER = logging.getLogger(__name__)
 
-GROUPS = ("command", "torso", "place", "swing", "terrain")
+GROUPS = ("command", "torso", "place", "backward", "swing", "terrain")
 #: the torso pushes of groups ``torso`` (walking 0.2 m/s) and ``place`` (stepping in place): label, force [N],
 #: duration [s] (issue 12, item 2)
 TORSO_PUSHES = (
@@ -48,6 +51,8 @@ TORSO_PUSHES = (
     ("left 8N", (0.0, 8.0, 0.0), 0.5),
     ("right 8N", (0.0, -8.0, 0.0), 0.5),
 )
+#: the pushes of group ``backward`` (walking 0.2 m/s backward): label, force [N], duration [s]
+BACKWARD_PUSHES = (("fwd 8N", (8.0, 0.0, 0.0), 0.7), ("fwd 10N", (10.0, 0.0, 0.0), 0.7))
 #: ``BatteryConfig.estimator`` values: "both" runs each cell on truth and on the estimator
 ESTIMATOR_MODES = ("truth", "kf", "both")
 
@@ -61,7 +66,7 @@ class BatteryConfig:
         groups: case groups to run (:data:`GROUPS`).
         command_duration: walk time of a command case after the walk start [s] (issue 12: 20).
         push_duration_s: simulated time of a push case [s].
-        onsets: torso-push onsets [s] (groups ``torso`` and ``place``); the default spreads four over one gait
+        onsets: torso-push onsets [s] (groups ``torso``, ``place`` and ``backward``); the default spreads four over one gait
             cycle (2 x 0.24 s).
         terrain_seeds: board-layout seeds of the terrain cases.
         terrain_duration: simulated time of a terrain case [s] (issue 13: 20).
@@ -156,10 +161,12 @@ def cases(config: BatteryConfig) -> list[Case]:
         )  # fmt: skip
     walking = {"duration": config.push_duration_s}  # the scenario's 0.2 m/s
     in_place = {"duration": config.push_duration_s, "command": (0.0, 0.0, 0.0), "command_ramp": 0.0}
-    for group, overrides in (("torso", walking), ("place", in_place)):
+    backward = {"duration": config.push_duration_s, "command": (-0.2, 0.0, 0.0)}  # the scenario's ramp
+    for group, overrides, pushes in (("torso", walking, TORSO_PUSHES), ("place", in_place, TORSO_PUSHES),
+                                     ("backward", backward, BACKWARD_PUSHES)):  # fmt: skip
         if group not in config.groups:
             continue
-        for label, force, dur in TORSO_PUSHES:
+        for label, force, dur in pushes:
             for onset in config.onsets:
                 out.append(
                     Case(f"{group} {label} @{onset:.2f}s", group, "walk", dict(overrides),

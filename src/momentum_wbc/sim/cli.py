@@ -324,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=lambda text: tuple(g.strip() for g in text.split(",") if g.strip()),
         default=None,
         metavar="G,...",
-        help="case groups among command,torso,place,swing,terrain (default: all)",
+        help="case groups among command,torso,place,backward,swing,terrain (default: all)",
     )
     p.add_argument("--short", action="store_true", help="the CI version: one onset, one seed, 4-6 s runs")
     p.add_argument("--seeds", type=list_type("seeds", 0.0), metavar="N,...", help="terrain seeds (default: 0-9)")
