@@ -10,8 +10,8 @@ Cases: ``inplace``, ``step02``, ``step03``, ``ramp04``, ``turn``, ``torso_fwd``,
 ``place_back``, ``place_left``, ``place_right``, ``place_fl``, ``place_fr`` (the torso pushes while stepping in
 place; docs/walking_diagnosis.md, section 21), ``side_push_right``, ``side_push_left`` (8 N for 0.5 s while
 walking 0.12 m/s to the left; section 22), ``back_push_fwd``, ``back_turn_push_fwd`` (8 N forward for 0.7 s while
-walking 0.2 m/s backward, straight or turning at 0.3 rad/s; section 25), ``swing_fwd``, ``swing_back`` (and the command cases of ``CASES``);
-``--force`` overrides the push magnitude.
+walking 0.2 m/s backward, straight or turning at 0.3 rad/s; the push along the world's x; section 25), ``swing_fwd``,
+``swing_back`` (and the command cases of ``CASES``); ``--force`` overrides the push magnitude.
 Each run writes ``CASE_CONTROLLER_ONSET.npz`` (the scenario log plus the planner's foothold, T, DCM, the
 velocity correction, the torque saturation) and prints one summary line.
 """

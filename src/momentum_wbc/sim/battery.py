@@ -66,8 +66,8 @@ class BatteryConfig:
         groups: case groups to run (:data:`GROUPS`).
         command_duration: walk time of a command case after the walk start [s] (issue 12: 20).
         push_duration_s: simulated time of a push case [s].
-        onsets: torso-push onsets [s] (groups ``torso``, ``place`` and ``backward``); the default spreads four over one gait
-            cycle (2 x 0.24 s).
+        onsets: torso-push onsets [s] (groups ``torso``, ``place`` and ``backward``); the default spreads four over
+            one gait cycle (2 x 0.24 s).
         terrain_seeds: board-layout seeds of the terrain cases.
         terrain_duration: simulated time of a terrain case [s] (issue 13: 20).
         terrain_scale_with_robot: the terrain cases' boards (1 cm, 2 cm, the complex test's 5/10 mm) magnified by
