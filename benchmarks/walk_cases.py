@@ -56,8 +56,8 @@ CASES = {
     # walking sideways to the left (the soak's lateral falls: a push to the right against a leftward command)
     "side_push_right": ((0.0, 0.12, 0.0), 1e-3, "torso", (0.0, -1.0, 0.0), 8.0, 0.5),
     "side_push_left": ((0.0, 0.12, 0.0), 1e-3, "torso", (0.0, 1.0, 0.0), 8.0, 0.5),
-    # walking backward, pushed forward (twelve of the soak's thirteen falls over seeds 0-59 were forward torso
-    # pushes, eight of them while walking backward: docs/walking_diagnosis.md, section 25)
+    # walking backward, pushed forward (23 of the soak's 25 falls over 150 seeds followed a forward torso push;
+    # walking backward 12 of 45 such pushes of 7 N or more were fatal: docs/walking_diagnosis.md, section 25)
     "back_push_fwd": ((-0.2, 0.0, 0.0), 1.0, "torso", (1.0, 0.0, 0.0), 8.0, 0.7),
     "back_turn_push_fwd": ((-0.2, 0.0, 0.3), 1.0, "torso", (1.0, 0.0, 0.0), 8.0, 0.7),
     "swing_fwd": ((0.2, 0.0, 0.0), 1.0, "swing_foot", (1.0, 0.0, 0.0), 8.0, 0.2),

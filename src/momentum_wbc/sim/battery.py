@@ -8,8 +8,8 @@ Groups of cases (issues 12 and 13; the targets are in docs/results.md):
 * ``torso``: pushes on the base while walking at 0.2 m/s, forward/backward 10 N for 0.7 s and sideways 8 N for
   0.5 s, at ``len(onsets)`` onsets spread over one gait cycle (two steps);
 * ``backward``: 8 N and 10 N forward on the base for 0.7 s while walking 0.2 m/s backward, at the same onsets: the
-  soak's weak case (twelve of its thirteen falls over seeds 0-59 were forward torso pushes, eight of them while
-  walking backward; docs/walking_diagnosis.md, section 25);
+  soak's weak case (23 of its 25 falls over 150 seeds followed a forward torso push, and walking backward 12 of
+  45 such pushes of 7 N or more were fatal; docs/walking_diagnosis.md, section 25);
 * ``swing``: 0.2 s pushes on the right swing foot, released at touchdown (10 N forward at three onsets in the
   swing, 5 N backward);
 * ``terrain``: 1 cm boards, 2 cm boards and the paper's complex test (5/10 mm boards + 10 N backward on the
