@@ -29,7 +29,9 @@ class WBCConfig:
             foot sliding or turning about one contact point, keeps its velocity. BRUCE at 20: pushes while
             stepping in place 113 / 123 / 128 -> 123 / 124 / 137 of 144 (standard / com / proposed), the swing grid
             +1 to +2 each, but proposed's soak (world-frame pushes, seeds 0-29) 19 -> 15 of 30; not adopted
-            (docs/walking_diagnosis.md, sections 21 and 22).
+            (docs/walking_diagnosis.md, sections 21 and 22). Over the heading-frame soak's 150 seeds at the
+            fifteenth session's defaults: 119 against 125 walked (14 seeds gained, 20 lost; sign test p = 0.39),
+            still not adopted (section 25).
         w_reg_acc: regularisation R of eq 39 on the generalized accelerations; paper: R = I.
         w_reg_force: regularisation R of eq 39 on the contact forces; paper: R = I.
         mu: friction coefficient of the pyramid of eq 38 (BRUCE's controller: 0.5).
