@@ -266,6 +266,54 @@ def test_joint_limit_task_brakes_a_joint_running_into_its_limit(bruce, jit):
 
 
 @pytest.mark.parametrize("jit", [False, True])
+def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
+    """``WBCConfig.joint_limit_form = "bound"``: the joint-limit task as a one-sided bound on the acceleration.
+
+    A still right swing knee 0.1 rad from its straight stop (inside the 0.15 rad zone), the swing foot asked to
+    lift 5 cm (the knee must bend, away from the stop): the cost form holds the knee near its target (at most a
+    quarter of the free solution's bend), the bound form leaves the free solution (no limit task) as it is. The
+    same knee extending at 6 rad/s into the stop: the bound form brakes it exactly to the cost form's target (full
+    depth, so no relaxation), and eqs 37-38 still hold.
+    """
+    k = bruce.joint_names.index("knee_pitch_r")
+    q = bruce.stand_configuration()
+    v = np.zeros(bruce.nv)
+    q[7 + k] = bruce.q_upper[k] - 0.1
+    bruce.update(q, v)
+    stance = bruce.point_foot == 1  # the left foot down, the right swinging
+    ref = CoMReference(pos=bruce.com.copy())
+    pr = bruce.point_pos.copy()
+    pr[bruce.point_foot == 0, 2] += 0.05
+    swing = (pr, np.zeros_like(pr), np.zeros_like(pr))
+    base = WBCConfig(joint_limit_margin=0.15, w_joint_limit=1e4, joint_limit_lookahead=0.03)
+    free = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
+    cost = WeightedWBC(bruce, base, jit=jit)
+    bound = WeightedWBC(bruce, dataclasses.replace(base, joint_limit_form="bound"), jit=jit)
+    idx, w, a = cost._joint_limit_rows()
+    assert list(idx) == [6 + k] and 0.0 < w[0] < 1e4
+    assert free.nu_dot[6 + k] < a[0] - 10.0  # the lift bends the knee, away from the stop
+    sol_cost, sol_bound = cost.solve(stance, ref, swing), bound.solve(stance, ref, swing)
+    assert sol_cost.found and sol_bound.found
+    assert abs(sol_cost.nu_dot[6 + k] - a[0]) < 0.25 * abs(free.nu_dot[6 + k] - a[0])
+    np.testing.assert_allclose(sol_bound.nu_dot, free.nu_dot, atol=1e-6)
+    _check_solution(bruce, bound, sol_bound, stance, np.zeros(bruce.nv))
+    # running into the stop: braked to the target
+    q[7 + k] = bruce.q_upper[k] - 0.05
+    v[6 + k] = 6.0
+    bruce.update(q, v)
+    idx, w, a = bound._joint_limit_rows()
+    assert list(idx) == [6 + k] and w[0] == pytest.approx(1e4)
+    free = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
+    assert free.nu_dot[6 + k] > a[0] + 10.0
+    sol = bound.solve(stance, ref, swing)
+    assert sol.found
+    assert sol.nu_dot[6 + k] == pytest.approx(a[0], abs=1e-6)
+    _check_solution(bruce, bound, sol, stance, np.zeros(bruce.nv))
+    with pytest.raises(ValueError, match="joint_limit_form"):
+        WeightedWBC(bruce, dataclasses.replace(base, joint_limit_form="soft"), jit=jit).solve(stance, ref, swing)
+
+
+@pytest.mark.parametrize("jit", [False, True])
 def test_swing_compensation_with_a_joint_at_its_stop(g1, jit):
     """``WBCConfig.swing_compensation_locks_stops``: eq 33 with G1's swing ankle roll past its stop.
 

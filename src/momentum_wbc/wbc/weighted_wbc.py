@@ -390,6 +390,8 @@ class WeightedWBC:
         if cfg.qp_form not in ("condensed", "full"):
             raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
         condensed = cfg.qp_form == "condensed"
+        if cfg.joint_limit_form not in ("cost", "bound"):
+            raise InputError(f"config.joint_limit_form={cfg.joint_limit_form!r} is not one of 'cost', 'bound'")
         margin = cfg.torque_limit_margin
         if margin is not None:
             condensed = False  # the torque rows constrain the accelerations: eq 39 in the full form
@@ -413,7 +415,12 @@ class WeightedWBC:
                 stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, locked
             )
             done = False
-        if limits is not None:
+        bound_limits = limits is not None and cfg.joint_limit_form == "bound"
+        if bound_limits:
+            # One-sided form: bounds on the accelerations, which the condensed form cannot carry.
+            self._joint_limit_bounds(limits)
+            condensed = False
+        elif limits is not None:
             idx, w, a = limits
             self.qp.P[idx, idx] += w
             self.qp.q[idx] -= w * a
@@ -705,6 +712,25 @@ class WeightedWBC:
         w = cfg.w_joint_limit * np.minimum(1.0, depth[j] / m)
         a = cfg.kp_joint_limit * (edge - q[j]) - cfg.kd_joint_limit * qd[j]
         return 6 + j, w, a
+
+    def _joint_limit_bounds(self, limits: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """The joint-limit task as bounds on the accelerations (``config.joint_limit_form = "bound"``).
+
+        In the upper zone ``qdd <= a + (1 - s) kp m``, in the lower one ``qdd >= a - (1 - s) kp m``, with ``a`` and
+        the depth fraction ``s = w / w_joint_limit`` of :meth:`_joint_limit_rows` and ``m`` the zone's width: at the
+        limit (``s = 1``) the bound is the cost form's target, at the zone's inner edge it is relaxed by ``kp m``
+        so that it switches on continuously. Unlike the cost, a bound only acts towards the limit: a joint in its
+        zone can move away from the limit as fast as the other tasks ask (a straight swing knee can bend).
+        """
+        cfg, qp = self.config, self.qp
+        idx, w, a = limits
+        relax = (1.0 - w / cfg.w_joint_limit) * (cfg.kp_joint_limit * float(cfg.joint_limit_margin))
+        j = idx - 6
+        q_ahead = self.robot.q[7 + j] + cfg.joint_limit_lookahead * self.robot.v[idx]
+        upper = q_ahead > self._joint_ranges()[1][j] - float(cfg.joint_limit_margin)  # as in _joint_limit_rows
+        up, lo = idx[upper], idx[~upper]
+        qp.ub[up] = np.minimum(qp.ub[up], a[upper] + relax[upper])
+        qp.lb[lo] = np.maximum(qp.lb[lo], a[~upper] - relax[~upper])
 
     def torque_limit_rows(
         self, tau_ext: np.ndarray, G: np.ndarray | None = None, h: np.ndarray | None = None
