@@ -267,7 +267,7 @@ def test_joint_limit_task_brakes_a_joint_running_into_its_limit(bruce, jit):
 
 @pytest.mark.parametrize("jit", [False, True])
 def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
-    """``WBCConfig.joint_limit_form = "bound"``: the joint-limit task as a one-sided bound on the acceleration.
+    """``WBCConfig.joint_limit_bounds``: the joint-limit task as a one-sided bound on the acceleration.
 
     A still right swing knee 0.1 rad from its straight stop (inside the 0.15 rad zone), the swing foot asked to
     lift 5 cm (the knee must bend, away from the stop): the cost form holds the knee near its target (at most a
@@ -288,7 +288,7 @@ def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
     base = WBCConfig(joint_limit_margin=0.15, w_joint_limit=1e4, joint_limit_lookahead=0.03)
     free = WeightedWBC(bruce, WBCConfig(), jit=jit).solve(stance, ref, swing)
     cost = WeightedWBC(bruce, base, jit=jit)
-    bound = WeightedWBC(bruce, dataclasses.replace(base, joint_limit_form="bound"), jit=jit)
+    bound = WeightedWBC(bruce, dataclasses.replace(base, joint_limit_bounds=("knee_pitch_r",)), jit=jit)
     idx, w, a = cost._joint_limit_rows()
     assert list(idx) == [6 + k] and 0.0 < w[0] < 1e4
     assert free.nu_dot[6 + k] < a[0] - 10.0  # the lift bends the knee, away from the stop
@@ -296,6 +296,8 @@ def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
     assert sol_cost.found and sol_bound.found
     assert abs(sol_cost.nu_dot[6 + k] - a[0]) < 0.25 * abs(free.nu_dot[6 + k] - a[0])
     np.testing.assert_allclose(sol_bound.nu_dot, free.nu_dot, atol=1e-6)
+    other = WeightedWBC(bruce, dataclasses.replace(base, joint_limit_bounds=("knee_pitch_l",)), jit=jit)
+    np.testing.assert_allclose(other.solve(stance, ref, swing).nu_dot, sol_cost.nu_dot, atol=1e-6)  # only those named
     _check_solution(bruce, bound, sol_bound, stance, np.zeros(bruce.nv))
     # running into the stop: braked to the target
     q[7 + k] = bruce.q_upper[k] - 0.05
@@ -309,8 +311,8 @@ def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
     assert sol.found
     assert sol.nu_dot[6 + k] == pytest.approx(a[0], abs=1e-6)
     _check_solution(bruce, bound, sol, stance, np.zeros(bruce.nv))
-    with pytest.raises(ValueError, match="joint_limit_form"):
-        WeightedWBC(bruce, dataclasses.replace(base, joint_limit_form="soft"), jit=jit).solve(stance, ref, swing)
+    with pytest.raises(momentum_wbc.exceptions.JointNotFound, match="knee_x"):
+        WeightedWBC(bruce, dataclasses.replace(base, joint_limit_bounds=("knee_x",)), jit=jit).solve(stance, ref, swing)
 
 
 @pytest.mark.parametrize("jit", [False, True])

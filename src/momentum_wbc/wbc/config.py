@@ -92,12 +92,12 @@ class WBCConfig:
             wheel for the yaw the line foot cannot give; a range ending at 0.6 rad stops that sooner but also
             the baselines' recoveries from sideways pushes, which turn the hip yaws by 0.7 rad
             (docs/walking_diagnosis.md, section 23).
-        joint_limit_form: ``"cost"`` (default): the joint-limit task is a weighted cost on the joint's
-            acceleration, which also resists a joint moving out of its zone (at the zone's inner edge its target is
-            ``-kd_joint_limit qd``, so a joint there is held still). ``"bound"``: the same target as a one-sided
-            bound on the acceleration, relaxed by ``kp_joint_limit joint_limit_margin`` at the zone's inner edge,
-            so that a joint can always move away from its limit; ticks with a joint in a zone then solve eq 39 in
-            the full form. Not in the paper.
+        joint_limit_bounds: the joints whose joint-limit task is a one-sided bound on the acceleration rather
+            than a cost (names; empty by default, every joint a cost). The cost ``w (qdd - a)^2`` also resists a
+            joint moving *out* of its zone: at the zone's inner edge its target is ``-kd_joint_limit qd``, so a
+            joint there is held still. The bound (the same target, relaxed by ``kp_joint_limit
+            joint_limit_margin`` at the inner edge) acts only towards the limit. Ticks with a bound joint in its
+            zone solve eq 39 in the full form. Not in the paper.
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
         swing_compensation_locks_stops: eq 33 with the joints the joint-limit task holds at full weight (``q +
@@ -158,7 +158,7 @@ class WBCConfig:
     joint_limit_margin: float = 0.0
     joint_limit_lookahead: float = 0.03
     joint_ranges: tuple[tuple[str, float, float], ...] = ()
-    joint_limit_form: str = "cost"
+    joint_limit_bounds: tuple[str, ...] = ()
     w_joint_limit: float = 100.0
     kp_joint_limit: float = 400.0
     kd_joint_limit: float = 40.0

@@ -120,6 +120,7 @@ class WeightedWBC:
         self._reg = np.concatenate([np.full(self.nv, cfg.w_reg_acc), np.full(3 * self.n_p, cfg.w_reg_force)])
         self._prev_solution: np.ndarray | None = None
         self._ranges_cache: tuple | None = None  # config.joint_ranges resolved: (spec, lower, upper)
+        self._bounds_joints_cache: tuple | None = None  # config.joint_limit_bounds resolved: (spec, mask)
         self._joint_ranges()  # an unknown joint or a bad range is refused here, not at the first tick
         self.n_failures = 0
         # Per-tick scratch and index caches (the hot path makes few numpy calls, each costs about 1-3 us).
@@ -390,8 +391,6 @@ class WeightedWBC:
         if cfg.qp_form not in ("condensed", "full"):
             raise InputError(f"config.qp_form={cfg.qp_form!r} is not one of 'condensed', 'full'")
         condensed = cfg.qp_form == "condensed"
-        if cfg.joint_limit_form not in ("cost", "bound"):
-            raise InputError(f"config.joint_limit_form={cfg.joint_limit_form!r} is not one of 'cost', 'bound'")
         margin = cfg.torque_limit_margin
         if margin is not None:
             condensed = False  # the torque rows constrain the accelerations: eq 39 in the full form
@@ -415,13 +414,14 @@ class WeightedWBC:
                 stance, com_ref, swing_ref, t_st, t_sw, t_ext, compensate_swing, locked
             )
             done = False
-        bound_limits = limits is not None and cfg.joint_limit_form == "bound"
-        if bound_limits:
-            # One-sided form: bounds on the accelerations, which the condensed form cannot carry.
-            self._joint_limit_bounds(limits)
-            condensed = False
-        elif limits is not None:
+        if limits is not None:
             idx, w, a = limits
+            as_bound = self._bound_joints()[idx - 6]
+            if as_bound.any():
+                # config.joint_limit_bounds: bounds on the accelerations, which the condensed form cannot carry
+                self._joint_limit_bounds(idx[as_bound], w[as_bound], a[as_bound])
+                condensed = False
+                idx, w, a = idx[~as_bound], w[~as_bound], a[~as_bound]
             self.qp.P[idx, idx] += w
             self.qp.q[idx] -= w * a
         if margin is not None:
@@ -713,20 +713,43 @@ class WeightedWBC:
         a = cfg.kp_joint_limit * (edge - q[j]) - cfg.kd_joint_limit * qd[j]
         return 6 + j, w, a
 
-    def _joint_limit_bounds(self, limits: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        """The joint-limit task as bounds on the accelerations (``config.joint_limit_form = "bound"``).
+    def _bound_joints(self) -> np.ndarray:
+        """Boolean per joint: its joint-limit task is a bound (``config.joint_limit_bounds``).
 
-        In the upper zone ``qdd <= a + (1 - s) kp m``, in the lower one ``qdd >= a - (1 - s) kp m``, with ``a`` and
-        the depth fraction ``s = w / w_joint_limit`` of :meth:`_joint_limit_rows` and ``m`` the zone's width: at the
-        limit (``s = 1``) the bound is the cost form's target, at the zone's inner edge it is relaxed by ``kp m``
-        so that it switches on continuously. Unlike the cost, a bound only acts towards the limit: a joint in its
-        zone can move away from the limit as fast as the other tasks ask (a straight swing knee can bend).
+        Raises:
+            JointNotFound: a joint of ``config.joint_limit_bounds`` the robot does not have.
         """
-        cfg, qp = self.config, self.qp
-        idx, w, a = limits
+        spec = self.config.joint_limit_bounds
+        spec = (spec,) if isinstance(spec, str) else tuple(spec)
+        cached = self._bounds_joints_cache
+        if cached is not None and cached[0] == spec:
+            return cached[1]
+        robot = self.robot
+        mask = np.zeros(self.nj, dtype=bool)
+        for name in spec:
+            if name not in robot.joint_names:
+                raise JointNotFound(
+                    name, robot.joint_names,
+                    hint="in config.joint_limit_bounds (BipedController's defaults are BRUCE's: for another robot use "
+                    "momentum_wbc.tuning.controller_config_for(robot))",
+                )  # fmt: skip
+            mask[robot.joint_index(name)] = True
+        self._bounds_joints_cache = (spec, mask)
+        return mask
+
+    def _joint_limit_bounds(self, idx: np.ndarray, w: np.ndarray, a: np.ndarray) -> None:
+        """The joint-limit task of the joints ``idx`` as bounds on their accelerations (``config.joint_limit_bounds``).
+
+        In the upper zone ``qdd <= a + (1 - s) kp m``, in the lower one ``qdd >= a - (1 - s) kp m``, with the target
+        ``a`` and the depth fraction ``s = w / w_joint_limit`` of :meth:`_joint_limit_rows` and ``m`` the zone's
+        width: at full depth the bound is the cost form's target, at the zone's inner edge it is relaxed by
+        ``kp m``, so that it switches on continuously. Unlike the cost, a bound only acts towards the limit: a joint
+        in its zone moves away from the limit as fast as the other tasks ask (a straight swing knee can bend).
+        """
+        cfg, qp, robot = self.config, self.qp, self.robot
         relax = (1.0 - w / cfg.w_joint_limit) * (cfg.kp_joint_limit * float(cfg.joint_limit_margin))
         j = idx - 6
-        q_ahead = self.robot.q[7 + j] + cfg.joint_limit_lookahead * self.robot.v[idx]
+        q_ahead = robot.q[7 + j] + cfg.joint_limit_lookahead * robot.v[idx]
         upper = q_ahead > self._joint_ranges()[1][j] - float(cfg.joint_limit_margin)  # as in _joint_limit_rows
         up, lo = idx[upper], idx[~upper]
         qp.ub[up] = np.minimum(qp.ub[up], a[upper] + relax[upper])
