@@ -55,6 +55,15 @@ SWING_CONTACT_HOLD = 0.02
 #: baselines 11-12 of 96 walking cells (docs/walking_diagnosis.md, section 23).
 BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.8, 0.8), ("hip_yaw_l", -0.8, 0.8))
 
+#: ``WBCConfig.joint_limit_bounds`` of BRUCE's controller: the knees' joint-limit task is a one-sided bound. As a
+#: cost the task holds a joint at its zone's inner edge still, and a leg lifted off straight (its knee within
+#: 0.15 rad of the straight stop, as after a stance that reached for a lean's foothold) kept its knee at -0.15 rad
+#: through the swing: the foot could not lift, dragged and landed short. Every fall of the soak's 150 seeds came
+#: after a knee straighter than -0.3 rad (docs/walking_diagnosis.md, sections 25 and 26). The hip yaws keep the
+#: cost: their hold in the zone damps the baselines' sideways recoveries (a bound on every joint: com's 8 N
+#: sideways cells 24 -> 19).
+BRUCE_JOINT_LIMIT_BOUNDS: tuple[str, ...] = ("knee_pitch_l", "knee_pitch_r")
+
 
 def swing_rows_for_yaw(rows, offsets, yaw: float) -> tuple[tuple[int, int], ...]:
     """The swing rows ``rows`` with each lone horizontal row moved to the axis that sees the foot's yaw at ``yaw``.
@@ -295,7 +304,9 @@ class ControllerConfig:
             these it lags 1.0 cm and 1.5 cm (docs/walking_diagnosis.md). All three modes share them. And the
             joint-limit task (``joint_limit_margin = 0.15`` rad, ``w_joint_limit = 1e4``; not in the paper):
             in fast recovery steps the knee was driven through its straight stop and the leg then reached with
-            its hip yaw (docs/walking_diagnosis.md, section 13). And the CoM task's horizontal force rows,
+            its hip yaw (docs/walking_diagnosis.md, section 13); the knees' part of it is a one-sided bound
+            (``joint_limit_bounds = BRUCE_JOINT_LIMIT_BOUNDS``), so that a knee lifted off straight can bend
+            (section 26). And the CoM task's horizontal force rows,
             ``w_com = (50, 50, 100, 5, 5, 5)`` (paper: 5 on fx, fy): the swing weight was raised tenfold over
             the paper's and the horizontal CoM rows with it, which restores the paper's ratio of the two. The
             planner's eqs 20-23 hold only if the WBC realises eq 25's ``rdd = omega^2 (x_c - p_0)``; a line
@@ -470,6 +481,7 @@ class ControllerConfig:
             w_swing=100.0,
             joint_limit_margin=0.15,
             joint_ranges=BRUCE_JOINT_RANGES,
+            joint_limit_bounds=BRUCE_JOINT_LIMIT_BOUNDS,
             w_joint_limit=1e4,
             w_com=np.array((50.0, 50.0, 100.0, 5.0, 5.0, 5.0)),
         )

@@ -152,6 +152,7 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         # The base config's joint ranges name its own robot's joints (BRUCE's hip yaws by default): kept only for
         # the joints this robot has. Another robot's operating ranges are its own to measure.
         joint_ranges=tuple(r for r in wbc.joint_ranges if r[0] in robot.joint_names),
+        joint_limit_bounds=tuple(n for n in wbc.joint_limit_bounds if n in robot.joint_names),
     )
     pl = base.planner
     width = s.stance_width

@@ -97,7 +97,8 @@ class WBCConfig:
             joint moving *out* of its zone: at the zone's inner edge its target is ``-kd_joint_limit qd``, so a
             joint there is held still. The bound (the same target, relaxed by ``kp_joint_limit
             joint_limit_margin`` at the inner edge) acts only towards the limit. Ticks with a bound joint in its
-            zone solve eq 39 in the full form. Not in the paper.
+            zone solve eq 39 in the full form. Not in the paper. BRUCE's controller bounds its knees
+            (:data:`momentum_wbc.controller.BRUCE_JOINT_LIMIT_BOUNDS`, docs/walking_diagnosis.md, section 26).
         w_joint_limit: weight of the joint-limit task at the limit [cost/(rad/s^2)^2].
         kp_joint_limit, kd_joint_limit: its gains [1/s^2], [1/s].
         swing_compensation_locks_stops: eq 33 with the joints the joint-limit task holds at full weight (``q +
