@@ -980,13 +980,26 @@ def test_the_state_prediction_carries_the_10N_backward_push_on_the_sensors():
     rad (thirteenth session) with prediction 23 of 24, without 19 of 24: seeds 0-3 now walk either way, seeds 6
     and 10 fall without (4.44, 4.96 s). The seeds are 0, 1 (both walk either way) and 6, 10: chosen from that
     measurement, seed-dependent by nature.
+
+    The cell is run at that measurement's configuration, the knees' joint-limit task a cost
+    (``wbc.joint_limit_bounds = ()``). At the sixteenth session's default (the knees bounded, docs/walking_diagnosis.md
+    section 26) the same 24 seeds read 23 with prediction (seed 0 falls at 5.18 s) against 23 without (seed 2 at
+    4.80 s): the knees' bound took the falls this cell showed, and the cell no longer measures the prediction
+    (docs/estimation.md).
     """
+    import dataclasses
+
+    from momentum_wbc.controller import ControllerConfig
     from momentum_wbc.sim.scenarios import run_scenario, scenario_defaults, with_push
     from momentum_wbc.sim.sensors import SensorNoiseConfig
 
+    base = ControllerConfig()
+    measured = dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, joint_limit_bounds=()))
+
     def walks(seed: int, knows: bool) -> bool:
         cfg = scenario_defaults("walk", controller="proposed", duration=8.0, estimator="kf",
-                                sensor_noise=SensorNoiseConfig(seed=seed), controller_knows_delay=knows)  # fmt: skip
+                                sensor_noise=SensorNoiseConfig(seed=seed), controller_knows_delay=knows,
+                                controller_config=measured)  # fmt: skip
         cfg = with_push(cfg, force=(-10.0, 0.0, 0.0), body="torso", start=3.0, duration=0.7)
         return not run_scenario(cfg).summary["fell"]
 
