@@ -312,7 +312,7 @@ def test_joint_limit_bound_form_acts_only_towards_the_limit(bruce, jit):
     assert sol.nu_dot[6 + k] == pytest.approx(a[0], abs=1e-6)
     _check_solution(bruce, bound, sol, stance, np.zeros(bruce.nv))
     with pytest.raises(momentum_wbc.exceptions.JointNotFound, match="knee_x"):
-        WeightedWBC(bruce, dataclasses.replace(base, joint_limit_bounds=("knee_x",)), jit=jit).solve(stance, ref, swing)
+        WeightedWBC(bruce, dataclasses.replace(base, joint_limit_bounds=("knee_x",)), jit=jit)  # when built
 
 
 @pytest.mark.parametrize("jit", [False, True])

@@ -122,6 +122,7 @@ class WeightedWBC:
         self._ranges_cache: tuple | None = None  # config.joint_ranges resolved: (spec, lower, upper)
         self._bounds_joints_cache: tuple | None = None  # config.joint_limit_bounds resolved: (spec, mask)
         self._joint_ranges()  # an unknown joint or a bad range is refused here, not at the first tick
+        self._bound_joints()  # likewise an unknown joint of config.joint_limit_bounds
         self.n_failures = 0
         # Per-tick scratch and index caches (the hot path makes few numpy calls, each costs about 1-3 us).
         self._P0 = np.diag(self._reg)  # the cost matrix before the tasks are added
@@ -741,16 +742,19 @@ class WeightedWBC:
         """The joint-limit task of the joints ``idx`` as bounds on their accelerations (``config.joint_limit_bounds``).
 
         In the upper zone ``qdd <= a + (1 - s) kp m``, in the lower one ``qdd >= a - (1 - s) kp m``, with the target
-        ``a`` and the depth fraction ``s = w / w_joint_limit`` of :meth:`_joint_limit_rows` and ``m`` the zone's
+        ``a`` of :meth:`_joint_limit_rows`, the depth fraction ``s = min(1, depth / m)`` and ``m`` the zone's
         width: at full depth the bound is the cost form's target, at the zone's inner edge it is relaxed by
         ``kp m``, so that it switches on continuously. Unlike the cost, a bound only acts towards the limit: a joint
         in its zone moves away from the limit as fast as the other tasks ask (a straight swing knee can bend).
         """
         cfg, qp, robot = self.config, self.qp, self.robot
-        relax = (1.0 - w / cfg.w_joint_limit) * (cfg.kp_joint_limit * float(cfg.joint_limit_margin))
+        m = float(cfg.joint_limit_margin)
         j = idx - 6
+        q_lo, q_hi = self._joint_ranges()
         q_ahead = robot.q[7 + j] + cfg.joint_limit_lookahead * robot.v[idx]
-        upper = q_ahead > self._joint_ranges()[1][j] - float(cfg.joint_limit_margin)  # as in _joint_limit_rows
+        upper = q_ahead > q_hi[j] - m  # as in _joint_limit_rows
+        depth = np.where(upper, q_ahead - (q_hi[j] - m), (q_lo[j] + m) - q_ahead)
+        relax = (1.0 - np.minimum(1.0, depth / m)) * (cfg.kp_joint_limit * m)  # w / w_joint_limit, w unused
         up, lo = idx[upper], idx[~upper]
         qp.ub[up] = np.minimum(qp.ub[up], a[upper] + relax[upper])
         qp.lb[lo] = np.maximum(qp.lb[lo], a[~upper] - relax[~upper])
