@@ -61,9 +61,9 @@ BRUCE_JOINT_RANGES: tuple[tuple[str, float, float], ...] = (("hip_yaw_r", -0.8, 
 #: through the swing: the foot could not lift, dragged and landed short. At the cost each of the soak's 25 falls
 #: over 150 seeds came after a knee straighter than -0.3 rad. Measured in all three modes (docs/walking_diagnosis.md,
 #: section 26), cost -> knees bounded: soak (proposed, 150 seeds) 125 -> 143; soak seeds 0-29 standard 8 -> 15, com
-#: 13 -> 16; 288 pushed cells 233 -> 246, 251 -> 257, 275 -> 282; proposed on boards (seeds 0-29) 89 -> 86 of 90.
-#: The hip yaws keep the cost: their hold in the zone damps the baselines' sideways recoveries (a bound on every
-#: joint: com's 8 N sideways cells 24 -> 19).
+#: 13 -> 16; 288 pushed cells 233 -> 246, 251 -> 257, 275 -> 282; proposed on boards (seeds 0-49) 148 -> 145 of
+#: 150. The hip yaws keep the cost: their hold in the zone damps the baselines' sideways recoveries (a bound on
+#: every joint: com's 8 N sideways cells 24 -> 19).
 BRUCE_JOINT_LIMIT_BOUNDS: tuple[str, ...] = ("knee_pitch_l", "knee_pitch_r")
 
 
