@@ -658,6 +658,21 @@ class WeightedWBC:
         full = w >= self.config.w_joint_limit
         return idx[full] if full.any() else None
 
+    def _config_joint_index(self, name: str, field: str) -> int:
+        """The index of joint ``name`` named in ``config.<field>``.
+
+        Raises:
+            JointNotFound: the robot has no such joint.
+        """
+        robot = self.robot
+        if name not in robot.joint_names:
+            raise JointNotFound(
+                name, robot.joint_names,
+                hint=f"in config.{field} (BipedController's defaults are BRUCE's: for another robot use "
+                "momentum_wbc.tuning.controller_config_for(robot))",
+            )  # fmt: skip
+        return robot.joint_index(name)
+
     def _joint_ranges(self) -> tuple[np.ndarray, np.ndarray]:
         """The joint-limit task's position limits: the model's, narrowed by ``config.joint_ranges``.
 
@@ -679,13 +694,7 @@ class WeightedWBC:
                 raise InputError(f"config.joint_ranges entry {entry!r} must be (joint name, lower, upper)") from err
             if not (math.isfinite(a) and math.isfinite(b) and a < b):
                 raise InputError(f"config.joint_ranges entry {entry!r}: lower and upper must be finite, lower < upper")
-            if name not in robot.joint_names:
-                raise JointNotFound(
-                    name, robot.joint_names,
-                    hint="in config.joint_ranges (BipedController's defaults are BRUCE's: for another robot use "
-                    "momentum_wbc.tuning.controller_config_for(robot))",
-                )  # fmt: skip
-            j = robot.joint_index(name)
+            j = self._config_joint_index(name, "joint_ranges")
             lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
         self._ranges_cache = (spec, lo, hi)
         return lo, hi
@@ -725,16 +734,9 @@ class WeightedWBC:
         cached = self._bounds_joints_cache
         if cached is not None and cached[0] == spec:
             return cached[1]
-        robot = self.robot
         mask = np.zeros(self.nj, dtype=bool)
         for name in spec:
-            if name not in robot.joint_names:
-                raise JointNotFound(
-                    name, robot.joint_names,
-                    hint="in config.joint_limit_bounds (BipedController's defaults are BRUCE's: for another robot use "
-                    "momentum_wbc.tuning.controller_config_for(robot))",
-                )  # fmt: skip
-            mask[robot.joint_index(name)] = True
+            mask[self._config_joint_index(name, "joint_limit_bounds")] = True
         self._bounds_joints_cache = (spec, mask)
         return mask
 
