@@ -11,44 +11,91 @@ draws the torso pushes along the world's x (0.7 s) and y (0.5 s) instead, as thi
 session: on a turned robot those are diagonal and outside item 2's ranges (seed 0's 6.5 N along x at a heading
 of 5.55 rad is 4.8 N forward and 4.4 N to the left for 0.7 s; a 9 N world-x push at a heading of 1.2 rad is 8.4 N
 sideways for 0.7 s), so that soak is harder than the issue's.
+``--estimator kf`` runs the controller on its sensors as ``run_scenario(estimator="kf")`` does: the simulated IMU,
+encoders and bouncing switches of :mod:`momentum_wbc.sim.sensors` (noise seeded by ``--noise-seed``, else the
+soak seed), the IMU + leg-kinematics estimator of :mod:`momentum_wbc.estimation`, a one-tick torque delay that the
+controller is told of (``actuation_delay_ticks=1``; ``--delay N`` sets it, on truth too); the fall check reads
+simulator truth.
 Reported per seed: the fall time (CoM less than 0.22 m above the lowest contact point, as the scenarios), the QP
 failures, the largest ``|tau| / tau_max`` and whether every torque was finite, and the events up to the fall.
 
 Usage: ``PYTHONPATH=src python benchmarks/soak.py [--duration 120] [--seeds 0,1,2] [--mode proposed]
-[--scale 1.0] [--frame heading|world] [--overrides "field=value;..."]``.
+[--scale 1.0] [--frame heading|world] [--estimator truth|kf] [--delay N] [--noise-seed N]
+[--overrides "field=value;..."]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import math
+from collections import deque
 
 import numpy as np
 from walk_terrain_seeds import make_config
 
 import momentum_wbc
 from momentum_wbc import BipedController
+from momentum_wbc.estimation import LegKinematics, StateEstimator, StateEstimatorConfig, stance_schedule
 from momentum_wbc.sim.plant import MujocoPlant
+from momentum_wbc.sim.sensors import MujocoSensors, SensorNoiseConfig
+from momentum_wbc.tuning import controller_config_for
 
 LOGGER = logging.getLogger("soak")
 COMMAND_RANGE = (0.3, 0.15, 0.5)
 TORSO_SAGITTAL_N, TORSO_LATERAL_N, SWING_N = 10.0, 8.0, 10.0
 
 
-def soak(seed: int, duration: float, mode: str, scale: float, config=None, frame: str = "heading") -> dict:
+def soak(
+    seed: int,
+    duration: float,
+    mode: str,
+    scale: float,
+    config=None,
+    frame: str = "heading",
+    estimator: str = "truth",
+    noise_seed: int | None = None,
+    delay: int | None = None,
+) -> dict:
     """One soak run; returns its summary (``fell``, ``fall_time_s``, ``qp_failures``, ``tau_ratio``, ``events``).
 
     ``frame``: ``"heading"`` (the torso pushes along and across the gait heading at their onset) or ``"world"``.
+    ``estimator``: ``"truth"`` (the controller reads simulator truth) or ``"kf"`` (its sensors, see the module
+    docstring; ``noise_seed`` seeds the sensor noise, None: ``seed``).
+    ``delay``: control ticks from reading the state to the torque acting (the controller is told); None: 1 on
+    ``kf``, 0 on truth.
     """
     if frame not in ("heading", "world"):
         raise ValueError(f"frame={frame!r} but must be 'heading' or 'world'")
+    if estimator not in ("truth", "kf"):
+        raise ValueError(f"estimator={estimator!r} but must be 'truth' or 'kf'")
     rng = np.random.default_rng(seed)
     robot = momentum_wbc.load_robot("bruce")
+    truth = robot  # what the fall check reads
+    if delay is None:  # as run_scenario: one tick from sensing to torque on kf, none on truth
+        delay = 1 if estimator == "kf" else 0
+    if delay < 0:
+        raise ValueError(f"delay={delay} but must be >= 0")
+    if delay:  # the controller is told the loop's delay (ScenarioConfig.controller_knows_delay)
+        config = config if config is not None else controller_config_for(robot)
+        config = dataclasses.replace(config, actuation_delay_ticks=delay)
+    if estimator == "kf":
+        truth = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode=mode, config=config)
     plant = MujocoPlant(robot)
-    plant.reset(robot.stand_configuration())
+    q0 = robot.stand_configuration()
+    plant.reset(q0)
     dt = ctl.config.dt
+    n_sub = int(round(dt / plant.model.opt.timestep))
+    sensors = est = None
+    if estimator == "kf":
+        sensors = MujocoSensors(plant, SensorNoiseConfig(seed=seed if noise_seed is None else noise_seed))
+        est = StateEstimator(LegKinematics(robot), StateEstimatorConfig(dt=dt))
+        for _ in range(int(round(1.0 * sensors.config.imu_rate))):  # 1 s on a fixture: the gyro bias
+            sensors.sample()
+        est.reset(q0, gyro_bias=sensors.read().imu.gyro)
+    tau_queue: deque = deque()
     cmd = (0.0, 0.0, 0.0)
     t_cmd = 0.5
     t_push = 0.5 + rng.uniform(5.0, 10.0)
@@ -100,13 +147,26 @@ def soak(seed: int, duration: float, mode: str, scale: float, config=None, frame
                 push = None
                 plant.clear_push()
         q, v = plant.state()
-        tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
+        if est is not None:
+            truth.update(q, v)
+            reading = sensors.read()  # mean IMU sample of the last tick, encoders and switches now
+            q_ctl, v_ctl = est.update(reading, stance_schedule(ctl.gait.walking, ctl.gait.stance_side))
+            tau, _, _, _ = ctl.step(t, q_ctl, v_ctl, reading.switches, cmd)
+        else:
+            tau, _, _, _ = ctl.step(t, q, v, plant.contacts(), cmd)
         finite = finite and bool(np.all(np.isfinite(tau)))
         tau_ratio = max(tau_ratio, float(np.max(np.abs(tau) / lim)))
-        if robot.com[2] - float(robot.point_pos[:, 2].min()) < 0.22:
+        if truth.com[2] - float(truth.point_pos[:, 2].min()) < 0.22:
             fall = t
             break
-        plant.step(tau, int(round(dt / plant.model.opt.timestep)))
+        tau_queue.append(tau)
+        tau_applied = tau_queue.popleft() if len(tau_queue) > delay else tau_queue[0]
+        if sensors is None:
+            plant.step(tau_applied, n_sub)
+        else:
+            for _ in range(n_sub):
+                plant.step(tau_applied, 1)
+                sensors.sample()  # the IMU at 1 kHz
     return {
         "seed": seed,
         "fell": fall is not None,
@@ -125,14 +185,19 @@ def main() -> None:
     ap.add_argument("--mode", default="proposed")
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--frame", default="heading", choices=("heading", "world"), help="the torso pushes' frame")
+    ap.add_argument("--estimator", default="truth", choices=("truth", "kf"), help="the controller's state")
+    ap.add_argument("--delay", type=int, default=None, help="ticks of actuation delay (default: 1 on kf, 0 on truth)")
+    ap.add_argument("--noise-seed", type=int, default=None, help="the sensor noise's seed (kf; default: the seed)")
     ap.add_argument("--overrides", default="", help='ControllerConfig overrides, "field=value;sub.field=value"')
     args = ap.parse_args()
     config = make_config(args.overrides) if args.overrides else None
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     for seed in (int(s) for s in args.seeds.split(",")):
-        r = soak(seed, args.duration, args.mode, args.scale, config, args.frame)
-        LOGGER.info("seed %d %s (%s frame): %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
-                    args.frame,
+        r = soak(
+            seed, args.duration, args.mode, args.scale, config, args.frame, args.estimator, args.noise_seed, args.delay
+        )
+        LOGGER.info("seed %d %s (%s frame, %s): %s, QP failures %d, max |tau|/limit %.2f, finite %s", seed, args.mode,
+                    args.frame, args.estimator,
                     f"fell at {r['fall_time_s']:.2f} s" if r["fell"] else f"walked {args.duration:g} s",
                     r["qp_failures"], r["tau_ratio"], r["finite"])  # fmt: skip
         for e in r["events"]:
