@@ -80,7 +80,7 @@ def soak(
     if delay:  # the controller is told the loop's delay (ScenarioConfig.controller_knows_delay)
         config = config if config is not None else controller_config_for(robot)
         config = dataclasses.replace(config, actuation_delay_ticks=delay)
-    if estimator == "kf":
+    if estimator == "kf" or delay:  # the controller's model holds the estimate, or its prediction over the delay
         truth = momentum_wbc.load_robot("bruce")
     ctl = BipedController(robot, mode=mode, config=config)
     plant = MujocoPlant(robot)
@@ -147,8 +147,9 @@ def soak(
                 push = None
                 plant.clear_push()
         q, v = plant.state()
-        if est is not None:
+        if truth is not robot:
             truth.update(q, v)
+        if est is not None:
             reading = sensors.read()  # mean IMU sample of the last tick, encoders and switches now
             q_ctl, v_ctl = est.update(reading, stance_schedule(ctl.gait.walking, ctl.gait.stance_side))
             tau, _, _, _ = ctl.step(t, q_ctl, v_ctl, reading.switches, cmd)
