@@ -39,6 +39,7 @@ import momentum_wbc
 from momentum_wbc import BipedController
 from momentum_wbc.estimation import LegKinematics, StateEstimator, StateEstimatorConfig, stance_schedule
 from momentum_wbc.sim.plant import MujocoPlant
+from momentum_wbc.sim.scenarios import ScenarioConfig
 from momentum_wbc.sim.sensors import MujocoSensors, SensorNoiseConfig
 from momentum_wbc.tuning import controller_config_for
 
@@ -92,8 +93,8 @@ def soak(
     if estimator == "kf":
         sensors = MujocoSensors(plant, SensorNoiseConfig(seed=seed if noise_seed is None else noise_seed))
         est = StateEstimator(LegKinematics(robot), StateEstimatorConfig(dt=dt))
-        for _ in range(int(round(1.0 * sensors.config.imu_rate))):  # 1 s on a fixture: the gyro bias
-            sensors.sample()
+        for _ in range(int(round(ScenarioConfig.gyro_fixture_time * sensors.config.imu_rate))):  # the gyro bias
+            sensors.sample()  # on a fixture, as run_scenario
         est.reset(q0, gyro_bias=sensors.read().imu.gyro)
     tau_queue: deque = deque()
     cmd = (0.0, 0.0, 0.0)
