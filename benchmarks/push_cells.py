@@ -14,7 +14,8 @@ override set (``field=value;sub.field=value``, as ``walk_terrain_seeds.make_conf
 default config). ``torso`` runs the cases of ``walk_cases.py`` (walking 0.2 m/s; command cases report the
 largest distance from the controller's commanded path), ``swing`` the swing-push scenario (a push of the given
 magnitude and direction [deg] on the swing foot for 0.2 s, ``phase_delay`` after the step start), ``terrain``
-the boards. One line per (overrides, mode): survived/total and each run's fall time.
+the boards. ``torso --loops "truth|kf|kf+nodelay|truth+delay|kf+ideal"`` runs each sensing loop
+(``walk_cases.loop_config``). One line per (overrides, mode): survived/total and each run's fall time.
 """
 
 from __future__ import annotations
@@ -39,12 +40,14 @@ LOGGER = logging.getLogger("push_cells")
 
 
 def _torso(job):
-    case, mode, onset, ov, force, duration = job
-    s, log = walk_cases.run_case(case, mode, duration, onset, force=force, controller_config=make_config(ov))
+    case, mode, onset, ov, force, duration, loop = job
+    s, log = walk_cases.run_case(case, mode, duration, onset, force=force, controller_config=make_config(ov),
+                                 loop=loop)  # fmt: skip
     path = np.c_[log["rec_path_x"], log["rec_path_y"]]
     ok = np.isfinite(path[:, 0])
     dev = float(np.max(np.linalg.norm(path[ok] - log["com"][ok, :2], axis=1))) if ok.any() else float("nan")
-    return (ov, mode), s["fell"], s["fall_time_s"], f"ok(dev {100 * dev:.0f}cm)"
+    key = (ov if not loop else f"{ov or 'default'} @{loop}", mode)
+    return key, s["fell"], s["fall_time_s"], f"ok(dev {100 * dev:.0f}cm)"
 
 
 def _swing(job):
@@ -81,14 +84,15 @@ def main() -> None:
     ap.add_argument("--seeds", default="0,1,2,3")
     ap.add_argument("--height", type=float, default=None)
     ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--loops", default="", help="torso: |-separated sensing loops (walk_cases.loop_config)")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
     modes, ovs = a.modes.split(","), a.overrides.split("|")
     if a.kind == "torso":
         dur = a.duration or 6.0
-        jobs = [(c, m, float(o), ov, a.force, dur) for ov in ovs for m in modes for c in a.cases.split(",")
-                for o in a.onsets.split(",")]  # fmt: skip
+        jobs = [(c, m, float(o), ov, a.force, dur, lp) for lp in a.loops.split("|") for ov in ovs for m in modes
+                for c in a.cases.split(",") for o in a.onsets.split(",")]  # fmt: skip
         fn = _torso
     elif a.kind == "swing":
         dur = a.duration or 6.0

@@ -110,15 +110,62 @@ REC_COLS = ["t", "plan_px", "plan_py", "plan_T", "dcm_end_x", "dcm_end_y", "plan
             "drift_y", "path_x", "path_y", "gcmd_vx", "gcmd_vy", "ff_x", "ff_y", "cop_x", "cop_y"]  # fmt: skip
 
 
-def run_case(case, controller, duration, onset, force=None, out=None, seed=0, controller_config=None):
-    """Run ``case`` and return ``(summary, log)``; with ``out`` save the npz there."""
+def loop_config(loop: str) -> dict:
+    """``ScenarioConfig`` fields of a sensing loop: ``+``-joined items of ``truth`` (default), ``kf``, ``delay``
+    (one tick of actuation delay, told to the controller), ``nodelay``, ``ideal`` (noise-free sensors for ``kf``),
+    ``noise=N`` (the sensor noise's seed; default the scenario's seed), and one part of the sensors made ideal:
+    ``nogyro``, ``noaccel`` (white noise), ``nobias`` (the IMU's biases and their walks), ``nojv``, ``nojp`` (joint
+    rate and angle noise), ``noquant`` (encoder resolution), ``noswitch`` (ideal switches); ``bounce=S``,
+    ``debounce=S``, ``swdelay=S`` set the switches' bounce, debounce and delay [s]."""
+    from momentum_wbc.sim.sensors import SensorNoiseConfig
+
+    parts = {
+        "nogyro": {"gyro_noise": 0.0},
+        "noaccel": {"accel_noise": 0.0},
+        "nobias": {"gyro_bias": (0.0, 0.0, 0.0), "accel_bias": (0.0, 0.0, 0.0), "gyro_bias_walk": 0.0,
+                   "accel_bias_walk": 0.0},
+        "nojv": {"joint_velocity_noise": 0.0},
+        "nojp": {"joint_position_noise": 0.0},
+        "noquant": {"encoder_resolution": 0.0},
+        "noswitch": {"switch_delay": 0.0, "switch_bounce": 0.0, "switch_debounce": 0.0},
+    }  # fmt: skip
+    kw: dict = {}
+    noise_seed, ideal, ideal_parts = None, False, {}
+    for item in filter(None, loop.split("+")):
+        name, _, val = item.partition("=")
+        if name in ("truth", "kf"):
+            kw["estimator"] = name
+        elif name == "delay":
+            kw["actuation_delay_ticks"] = int(val or 1)
+        elif name == "nodelay":
+            kw["actuation_delay_ticks"] = 0
+        elif name == "ideal":
+            ideal = True
+        elif name == "noise":
+            noise_seed = int(val)
+        elif name in parts:
+            ideal_parts.update(parts[name])
+        elif name in ("bounce", "debounce", "swdelay"):
+            ideal_parts[{"bounce": "switch_bounce", "debounce": "switch_debounce", "swdelay": "switch_delay"}[name]] = (
+                float(val))  # fmt: skip
+        else:
+            raise ValueError(f"unknown loop item {item!r} in loop={loop!r}")
+    if ideal or ideal_parts or noise_seed is not None:
+        seed = 0 if noise_seed is None else noise_seed
+        kw["sensor_noise"] = SensorNoiseConfig.ideal(seed=seed) if ideal else SensorNoiseConfig(seed=seed, **ideal_parts)
+    return kw
+
+
+def run_case(case, controller, duration, onset, force=None, out=None, seed=0, controller_config=None, loop=""):
+    """Run ``case`` and return ``(summary, log)``; with ``out`` save the npz there; ``loop``: :func:`loop_config`."""
     cmd, ramp, body, direction, mag, pdur = CASES[case]
     mag = mag if force is None else force
     push = None
     if body is not None:
         push = sc.PushConfig(force=tuple(mag * d for d in direction), body=body, start=onset, duration=pdur)
     cfg = sc.ScenarioConfig(scenario="walk", controller=controller, duration=duration, command=cmd,
-                            command_ramp=ramp, push=push, seed=seed, controller_config=controller_config)  # fmt: skip
+                            command_ramp=ramp, push=push, seed=seed, controller_config=controller_config,
+                            **loop_config(loop))  # fmt: skip
     _Recorder.rows = []
     res = sc.run_scenario(cfg)
     rec = np.array(_Recorder.rows)
