@@ -152,7 +152,8 @@ def loop_config(loop: str) -> dict:
             raise ValueError(f"unknown loop item {item!r} in loop={loop!r}")
     if ideal or ideal_parts or noise_seed is not None:
         seed = 0 if noise_seed is None else noise_seed
-        kw["sensor_noise"] = SensorNoiseConfig.ideal(seed=seed) if ideal else SensorNoiseConfig(seed=seed, **ideal_parts)
+        noise = SensorNoiseConfig.ideal(seed=seed) if ideal else SensorNoiseConfig(seed=seed, **ideal_parts)
+        kw["sensor_noise"] = noise
     return kw
 
 

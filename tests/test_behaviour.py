@@ -185,10 +185,18 @@ def swing_pushes():
 def test_swing_foot_force_is_compensated_by_proposed_only(swing_pushes, fx):
     """Eq 33: ``proposed`` feeds the swing estimate through the projected dynamics and the swing foot keeps
     to its path; ``standard`` and ``com`` (whose CoM-wrench estimate never reaches the swing task) drift.
-    Measured mean errors [mm] forward / backward: standard 30 / 65, com 32 / 66, proposed 9 / 30."""
+    Measured mean errors [mm] forward / backward: standard 30 / 65, com 32 / 66, proposed 9 / 30 (first version);
+    with the gait's touchdown on the encoders (``touchdown_height``, eighteenth session) standard 36 / 43, com 28
+    / 44, proposed 4 / 17 (before it 36 / 42, 35 / 42, 3.5 / 13).
+
+    Each baseline against proposed: the assertion was ``com > 0.8 * standard`` (the two uncompensated swings
+    alike) until the forward push's com run ended its pushed step at 0.15 s instead of 0.24 s: the foot, pushed
+    16 mm below its path, is at the ground and now lands, so its mean covers a shorter swing (its error grows as
+    standard's, 12 and 34 mm at 0.06 and 0.12 s against 13 and 33).
+    """
     std, com, prop = (swing_pushes[(m, fx)]["error"] for m in MODES)
     assert prop < 0.6 * std
-    assert com > 0.8 * std
+    assert prop < 0.6 * com
     est = swing_pushes[("proposed", fx)]["estimate"]
     assert est[0] == pytest.approx(fx, abs=1.0)  # measured 2.5 and -2.9 N of +-3 N
     assert abs(est[1]) < 1.0 and abs(est[2]) < 1.0

@@ -219,6 +219,38 @@ def test_contact_away_from_the_foothold_is_a_scuff(bruce, tolerance):
         assert first_td >= T - 1e-9  # ignored until the planned duration was over
 
 
+@pytest.mark.parametrize("height", [None, 0.002])
+def test_touchdown_height_ends_a_step_on_the_encoders(bruce, height):
+    """``touchdown_height``: a swing foot at its target ground ends the step as a closed switch would, though its
+    switches stay open (they report a touch 3-6 ms late on the sensors); ``None`` waits for the timeout. The
+    step's ground height is the one assumed, not the landed points'."""
+    cfg = ControllerConfig(start_shift_time=0.0, touchdown_tolerance=float("inf"), touchdown_height=height)
+    ctl = BipedController(bruce, mode="standard", config=cfg)
+    q, v = bruce.stand_configuration(), np.zeros(bruce.nv)
+    ctl.step(0.0, q, v, np.ones(4, bool))
+    ground = float(ctl.gait.stance_anchor[2])
+    ctl.start_walking(0.002)
+    swing_open = np.array([False, False, True, True])  # the right (first) swing foot's switches never close
+    t, first_td = 0.002, None
+    while t < 0.5 and first_td is None:
+        t += 0.002
+        ctl.step(t, q, v, swing_open)  # the state keeps both feet on the ground
+        if ctl.gait.step_index > 0:
+            first_td = t - 0.002
+    T = ctl.config.planner.t_min
+    if height is None:
+        assert first_td >= T + ctl.gait.config.timeout_margin - 0.003  # the timeout
+    else:
+        assert first_td < T - 0.02  # accepted after min_contact_fraction of the planned duration
+        assert ctl.gait.stance_anchor[2] == pytest.approx(ground, abs=1e-9)
+
+
+def test_touchdown_height_is_validated(bruce):
+    for bad in (-0.001, float("nan"), float("inf"), "2 mm"):
+        with pytest.raises(ValueError, match="touchdown_height"):
+            BipedController(bruce, config=ControllerConfig(touchdown_height=bad))
+
+
 @pytest.mark.parametrize("early_points", [None, 1])
 def test_one_point_of_the_swing_foot_does_not_end_the_step_early(bruce, early_points):
     """Before the planned duration a swing-foot contact ends the step only when every point of the foot touches

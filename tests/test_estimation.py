@@ -985,7 +985,8 @@ def test_the_state_prediction_carries_the_10N_backward_push_on_the_sensors():
     (``wbc.joint_limit_bounds = ()``). At the sixteenth session's default (the knees bounded, docs/walking_diagnosis.md
     section 26) the same 24 seeds read 23 with prediction (seed 0 falls at 5.18 s) against 23 without (seed 2 at
     4.80 s): the knees' bound took the falls this cell showed, and the cell no longer measures the prediction
-    (docs/estimation.md).
+    (docs/estimation.md). The gait's touchdown on the encoders (``touchdown_height``, eighteenth session) is a later
+    default the measurement predates too, so the cell keeps ``touchdown_height=None``.
     """
     import dataclasses
 
@@ -994,7 +995,9 @@ def test_the_state_prediction_carries_the_10N_backward_push_on_the_sensors():
     from momentum_wbc.sim.sensors import SensorNoiseConfig
 
     base = ControllerConfig()
-    measured = dataclasses.replace(base, wbc=dataclasses.replace(base.wbc, joint_limit_bounds=()))
+    measured = dataclasses.replace(
+        base, wbc=dataclasses.replace(base.wbc, joint_limit_bounds=()), touchdown_height=None
+    )
 
     def walks(seed: int, knows: bool) -> bool:
         cfg = scenario_defaults("walk", controller="proposed", duration=8.0, estimator="kf",
@@ -1009,3 +1012,31 @@ def test_the_state_prediction_carries_the_10N_backward_push_on_the_sensors():
     LOGGER.info("torso-back on kf, seeds %s: with prediction %s, without %s", seeds, with_prediction, without)
     assert all(with_prediction)
     assert not all(without)
+
+
+@pytest.mark.slow
+def test_touchdown_height_walks_the_forward_pushes_the_late_switches_felled():
+    """10 N forward on the torso for 0.7 s while walking 0.2 m/s, proposed, on the sensors (noise seed 0): at
+    the onsets 3.10, 3.12 and 3.16 s the debounced switches, which report a touch 3-6 ms late, felled the walker
+    when they alone ended its steps (``touchdown_height=None``); with the encoders' touchdown (the default) it
+    walks (docs/walking_diagnosis.md, section 28: over 24 onsets 17 -> 23 of 24 at this seed).
+    """
+    import dataclasses
+
+    from momentum_wbc.controller import ControllerConfig
+    from momentum_wbc.sim.scenarios import PushConfig, ScenarioConfig, run_scenario
+
+    def walks(onset: float, height) -> bool:
+        push = PushConfig(force=(10.0, 0.0, 0.0), body="torso", start=onset, duration=0.7)
+        ctl = dataclasses.replace(ControllerConfig(), touchdown_height=height)
+        cfg = ScenarioConfig(scenario="walk", controller="proposed", duration=6.0, command=(0.2, 0.0, 0.0),
+                             command_ramp=1.0, push=push, seed=0, estimator="kf", controller_config=ctl)  # fmt: skip
+        return not run_scenario(cfg).summary["fell"]
+
+    onsets = (3.10, 3.12, 3.16)
+    with_encoders = [walks(o, ControllerConfig().touchdown_height) for o in onsets]
+    switches_only = [walks(o, None) for o in onsets]
+    LOGGER.info("torso forward on kf, onsets %s: encoders %s, switches only %s", onsets, with_encoders, switches_only)
+    assert ControllerConfig().touchdown_height is not None
+    assert all(with_encoders)
+    assert not any(switches_only)

@@ -16,8 +16,17 @@ pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed
 # differ by 1e-14 part from about 0.9 s at x20 per 0.2 s (compensate_swing=False: no growth; the sixth session's
 # compensation: none). So that case is compared over its first 550 ticks (2.7e-8 N m there) and the long run
 # uses the sixth session's compensation, which exercises the same kernels (docs/walking_diagnosis.md, section 18).
+# With the gait's touchdown on the encoders (``touchdown_height``, eighteenth session) that long run grows the same
+# way from about 0.9 s, compiled against NumPy as two NumPy copies 1e-14 apart (9.3 and 19 N m at 1000 ticks,
+# 1e-5 and 1.7e-5 at 700; without it 3.4e-7 and 1.6e-7), so it keeps the switches' touchdown (the code of that
+# option is NumPy in both controllers); the 550-tick case runs the default.
 CASES = {
-    "proposed": ("proposed", {"force_feedforward": False, "stance_compensation_source": "leg"}, 1000, 300),
+    "proposed": (
+        "proposed",
+        {"force_feedforward": False, "stance_compensation_source": "leg", "touchdown_height": None},
+        1000,
+        300,
+    ),
     "proposed-default": ("proposed", {}, 550, 200),
     "com": ("com", {}, 1000, 300),
 }

@@ -185,6 +185,15 @@ class ControllerConfig:
             at every touchdown there lost steps down from a board: docs/terrain_diagnosis.md).
         touchdown_grace: ``early_touchdown_points`` apply until this long after the planned duration [s]; later
             (a foot rocking on a board edge), ``touchdown_min_points`` end the step, until the timeout.
+        touchdown_height: a swing-foot contact point within this height of the swing target's ground (the
+            ground ``swing_target_ground`` picks, in the controller's own state) counts, for the gait's touchdown
+            rules only, as a closed switch [m] (not in the paper). Default 0.002 (BRUCE; ``momentum_wbc.tuning``
+            scales it with the robot); ``None``: the switches alone (the behaviour before). Foot switches are
+            late: a debounced switch reports a touch 3-6 ms after it (``SensorNoiseConfig``), and on the
+            simulated sensors that latency alone cost most of the forward-push cells while walking; even on truth
+            the switch's one tick cost cells. The joint encoders see the foot at the ground when it gets there
+            (docs/walking_diagnosis.md, section 28). On a step down to unseen lower ground the foot counts as
+            landed at the target's height, about when the timeout would have ended the step.
         stand_dcm_margin: after :meth:`BipedController.stop_walking`, the gait stands at a touchdown once the
             command has ramped to zero and the DCM is within this distance of the segment joining the feet
             [m]; otherwise it takes another step.
@@ -440,6 +449,7 @@ class ControllerConfig:
     touchdown_min_points: int = 1
     early_touchdown_points: int | None = 1
     touchdown_grace: float = 0.0
+    touchdown_height: float | None = 0.002
     start_shift_time: float = 0.3
     start_shift_offset: float = 0.031
     start_dcm_tolerance: float = 0.005
@@ -533,6 +543,9 @@ class BipedController:
             from .tuning import controller_config_for  # tuning imports this module
 
             config = controller_config_for(robot)
+        h_td = config.touchdown_height
+        if h_td is not None and not (isinstance(h_td, int | float) and math.isfinite(h_td) and h_td >= 0.0):
+            raise InputError(f"touchdown_height={h_td!r} but must be None or a finite height >= 0 [m]")
         if config.swing_target_ground not in ("lower", "stance"):
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
         if config.stance_compensation_source not in ("leg", "com_wrench"):
@@ -620,6 +633,7 @@ class BipedController:
         self._tau_prev = np.zeros(robot.nj)
         self._forces_prev = np.zeros((robot.n_points, 3))
         self._contacts_prev = np.ones(robot.n_points, dtype=bool)  # config.observer_contact_gate
+        self._kin_ground: float | None = None  # config.touchdown_height: the ground of this tick's kinematic touch
         # config.actuation_delay_ticks: the generalized accelerations of the torques still pending, oldest first
         self._pending_acc = [np.zeros(robot.nv) for _ in range(int(self.config.actuation_delay_ticks))]
         self._initialized = False
@@ -738,6 +752,8 @@ class BipedController:
         # time-out the new stance foot is still in the air, so the known ground height is kept.
         idx = robot.foot_point_index[st]
         g.stance_anchor[2] = float(robot.point_pos[idx, 2].min()) if touched else ground_z
+        if touched and self._kin_ground is not None:  # config.touchdown_height: landed by the encoders alone
+            g.stance_anchor[2] = min(float(g.stance_anchor[2]), self._kin_ground)
         g.target = self._foot_center(sw)[:2].copy()
         g.target_yaw = self._foot_yaw(sw)
         self._lift_off_xy = (float(g.target[0]), float(g.target[1]))
@@ -775,6 +791,7 @@ class BipedController:
             raise InputError(f"t={t} is before the previous tick's {self._t_last}: time must not go back")
         self._t_last = t
         if not g.walking:
+            self._kin_ground = None
             if self._shift is not None and self._shift_done(t):
                 self._lift_off(t)
                 return EVENT_START
@@ -784,6 +801,8 @@ class BipedController:
         fp = self._foot_points
         n_min = self.config.touchdown_min_points
         sw = g.swing_side
+        if self.config.touchdown_height is not None and sw is not None:
+            contacts = self._kinematic_touch(contacts, sw)
         t_in = t - g.step_start
         early = t_in < g.T
         n_r, n_l = sum(bool(contacts[i]) for i in fp[0]), sum(bool(contacts[i]) for i in fp[1])
@@ -830,6 +849,32 @@ class BipedController:
             else:
                 self._td_com = None
         return event
+
+    def _kinematic_touch(self, contacts: np.ndarray, sw: str) -> np.ndarray:
+        """``config.touchdown_height``: ``contacts`` with the swing foot's points near its target ground closed.
+
+        The ground is the one the swing target is built on (``_foot_target`` without its margin), taken relative
+        to the stance foot's lowest point now, so that a drift of the state's height over the step (the
+        estimator's) cancels; a point counts when it is at most ``touchdown_height`` above it. For the gait only:
+        the observers and the WBC keep the switches. A step ended by this rule alone sets its ground height to that
+        ground, not to the landed points' (up to ``touchdown_height`` above it: the ground would climb step by
+        step).
+        """
+        g, robot = self.gait, self.robot
+        ground = float(g.stance_anchor[2])
+        if self.config.swing_target_ground == "lower":
+            ground = min(ground, g.swing_ground)
+        st_idx = robot.foot_point_index[1 if sw == "right" else 0]
+        ground += float(robot.point_pos[st_idx, 2].min()) - float(g.stance_anchor[2])
+        idx = robot.foot_point_index[0 if sw == "right" else 1]
+        self._kin_ground = None
+        near = robot.point_pos[idx, 2] <= ground + self.config.touchdown_height
+        if not near.any() or contacts[idx].any():
+            return contacts
+        self._kin_ground = ground
+        out = contacts.copy()
+        out[idx[near]] = True
+        return out
 
     def _update_path_gate(self, u_before: tuple[float, float]) -> None:
         """``config.path_proportional_gate``: open the path P term after a step whose DCM residual was usual.

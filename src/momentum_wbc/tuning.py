@@ -189,6 +189,7 @@ def scaled_controller_config(robot, base: ControllerConfig | None = None) -> Con
         touchdown_tolerance=base.touchdown_tolerance * lam,
         path_proportional_gate=base.path_proportional_gate * lam,
         edge_contact_height=base.edge_contact_height * lam,
+        touchdown_height=None if base.touchdown_height is None else base.touchdown_height * lam,
         stand_dcm_margin=base.stand_dcm_margin * lam,
         # None (the default) resolves by the touchdown rule: on by default for feet that need three points
         swing_contact_hold=resolve_swing_contact_hold(
