@@ -246,7 +246,7 @@ def test_touchdown_height_ends_a_step_on_the_encoders(bruce, height):
 
 
 def test_touchdown_height_is_validated(bruce):
-    for bad in (-0.001, float("nan"), float("inf"), "2 mm"):
+    for bad in (-0.001, float("nan"), float("inf"), "2 mm", True):
         with pytest.raises(ValueError, match="touchdown_height"):
             BipedController(bruce, config=ControllerConfig(touchdown_height=bad))
 

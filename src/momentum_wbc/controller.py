@@ -544,7 +544,8 @@ class BipedController:
 
             config = controller_config_for(robot)
         h_td = config.touchdown_height
-        if h_td is not None and not (isinstance(h_td, int | float) and math.isfinite(h_td) and h_td >= 0.0):
+        ok = isinstance(h_td, int | float) and not isinstance(h_td, bool) and math.isfinite(h_td) and h_td >= 0.0
+        if h_td is not None and not ok:
             raise InputError(f"touchdown_height={h_td!r} but must be None or a finite height >= 0 [m]")
         if config.swing_target_ground not in ("lower", "stance"):
             raise InputError("swing_target_ground must be 'lower' or 'stance'")
@@ -855,8 +856,9 @@ class BipedController:
 
         The ground is the one the swing target is built on (``_foot_target`` without its margin), taken relative
         to the stance foot's lowest point now, so that a drift of the state's height over the step (the
-        estimator's) cancels; a point counts when it is at most ``touchdown_height`` above it. For the gait only:
-        the observers and the WBC keep the switches. A step ended by this rule alone sets its ground height to that
+        estimator's) cancels; a point counts when it is at most ``touchdown_height`` above it, and only while none
+        of the swing foot's switches is closed (then the switches decide, as before). For the gait only: the
+        observers and the WBC keep the switches. A step ended by this rule alone sets its ground height to that
         ground, not to the landed points' (up to ``touchdown_height`` above it: the ground would climb step by
         step).
         """
