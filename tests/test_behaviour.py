@@ -566,8 +566,10 @@ def test_proposed_walks_on_after_8N_sideways_on_the_torso(side):
 @pytest.mark.slow
 def test_10N_forward_fells_proposed_without_the_force_feedforward():
     """The counterfactual of the test above: the sixth session's settings (no feed-forward, the paper's stance
-    source) fall at every onset (measured 0 of 6, 2.80-3.11 s)."""
-    cfg = ControllerConfig(force_feedforward=False, stance_compensation_source="leg")
+    source) fall at every onset (measured 0 of 6, 2.80-3.11 s). Those settings had the switches' touchdown: with
+    the gait's touchdown on the encoders (``touchdown_height``, the eighteenth session's default) the same
+    settings walk 4 of the 6 onsets (2.00 and 2.12 s fall), so the counterfactual keeps ``touchdown_height=None``."""
+    cfg = ControllerConfig(force_feedforward=False, stance_compensation_source="leg", touchdown_height=None)
     walked = _walks_after_10N_forward(cfg, ONSETS_10N)
     assert sum(walked) <= 1, walked
 
