@@ -110,10 +110,10 @@ REC_COLS = ["t", "plan_px", "plan_py", "plan_T", "dcm_end_x", "dcm_end_y", "plan
             "drift_y", "path_x", "path_y", "gcmd_vx", "gcmd_vy", "ff_x", "ff_y", "cop_x", "cop_y"]  # fmt: skip
 
 
-def loop_config(loop: str) -> dict:
+def loop_config(loop: str, seed: int = 0) -> dict:
     """``ScenarioConfig`` fields of a sensing loop: ``+``-joined items of ``truth`` (default), ``kf``, ``delay``
     (one tick of actuation delay, told to the controller), ``nodelay``, ``ideal`` (noise-free sensors for ``kf``),
-    ``noise=N`` (the sensor noise's seed; default the scenario's seed), and one part of the sensors made ideal:
+    ``noise=N`` (the sensor noise's seed; default ``seed``, the scenario's), and one part of the sensors made ideal:
     ``nogyro``, ``noaccel`` (white noise), ``nobias`` (the IMU's biases and their walks), ``nojv``, ``nojp`` (joint
     rate and angle noise), ``noquant`` (encoder resolution), ``noswitch`` (ideal switches); ``bounce=S``,
     ``debounce=S``, ``swdelay=S`` set the switches' bounce, debounce and delay [s]."""
@@ -151,9 +151,8 @@ def loop_config(loop: str) -> dict:
         else:
             raise ValueError(f"unknown loop item {item!r} in loop={loop!r}")
     if ideal or ideal_parts or noise_seed is not None:
-        seed = 0 if noise_seed is None else noise_seed
-        noise = SensorNoiseConfig.ideal(seed=seed) if ideal else SensorNoiseConfig(seed=seed, **ideal_parts)
-        kw["sensor_noise"] = noise
+        make = SensorNoiseConfig.ideal if ideal else SensorNoiseConfig
+        kw["sensor_noise"] = make(seed=seed if noise_seed is None else noise_seed, **ideal_parts)
     return kw
 
 
@@ -166,7 +165,7 @@ def run_case(case, controller, duration, onset, force=None, out=None, seed=0, co
         push = sc.PushConfig(force=tuple(mag * d for d in direction), body=body, start=onset, duration=pdur)
     cfg = sc.ScenarioConfig(scenario="walk", controller=controller, duration=duration, command=cmd,
                             command_ramp=ramp, push=push, seed=seed, controller_config=controller_config,
-                            **loop_config(loop))  # fmt: skip
+                            **loop_config(loop, seed))  # fmt: skip
     _Recorder.rows = []
     res = sc.run_scenario(cfg)
     rec = np.array(_Recorder.rows)
