@@ -5,7 +5,7 @@ Usage::
     PYTHONPATH=src python benchmarks/push_cells.py torso MODES "OVERRIDES|OVERRIDES..." [--cases torso_fwd,...]
         [--onsets 3.0,3.12,3.24,3.36] [--force F] [--duration 6]
     PYTHONPATH=src python benchmarks/push_cells.py swing MODES "OVERRIDES|..." [--forces 6,8,10]
-        [--delays 0,0.1] [--dirs 0,180] [--duration 6]
+        [--delays 0,0.1] [--dirs 0,180] [--starts 3.0] [--duration 6]
     PYTHONPATH=src python benchmarks/push_cells.py terrain MODES "OVERRIDES|..." [--seeds 0,1,2,3]
         [--height 0.01] [--duration 12]
 
@@ -51,10 +51,11 @@ def _torso(job):
 
 
 def _swing(job):
-    mode, ov, force, delay, direction, duration = job
-    cfg = scenario_defaults("swing-push", controller=mode, controller_config=make_config(ov), duration=duration)
+    mode, ov, force, delay, direction, duration, start = job
+    cfg = scenario_defaults("swing-push", controller=mode, controller_config=make_config(ov),
+                            duration=max(duration, start + 3.0))  # fmt: skip
     th = math.radians(direction)
-    cfg.push = PushConfig(force=(force * math.cos(th), force * math.sin(th), 0.0), body="swing_foot", start=3.0,
+    cfg.push = PushConfig(force=(force * math.cos(th), force * math.sin(th), 0.0), body="swing_foot", start=start,
                           duration=0.2, phase_delay=delay)  # fmt: skip
     s = run_scenario(cfg).summary
     return (ov, mode), s["fell"], s["fall_time_s"], "ok"
@@ -81,6 +82,7 @@ def main() -> None:
     ap.add_argument("--forces", default="6,8,10")
     ap.add_argument("--delays", default="0,0.1")
     ap.add_argument("--dirs", default="0,180")
+    ap.add_argument("--starts", default="3.0", help="swing: earliest push onsets [s] (each run lasts >= start + 3 s)")
     ap.add_argument("--seeds", default="0,1,2,3")
     ap.add_argument("--height", type=float, default=None)
     ap.add_argument("--duration", type=float, default=None)
@@ -96,8 +98,9 @@ def main() -> None:
         fn = _torso
     elif a.kind == "swing":
         dur = a.duration or 6.0
-        jobs = [(m, ov, float(f), float(d), float(r), dur) for ov in ovs for m in modes for f in a.forces.split(",")
-                for d in a.delays.split(",") for r in a.dirs.split(",")]  # fmt: skip
+        jobs = [(m, ov, float(f), float(d), float(r), dur, float(st)) for ov in ovs for m in modes
+                for f in a.forces.split(",") for d in a.delays.split(",") for r in a.dirs.split(",")
+                for st in a.starts.split(",")]  # fmt: skip
         fn = _swing
     else:
         dur = a.duration or 12.0

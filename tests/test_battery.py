@@ -62,6 +62,15 @@ def test_battery_cases_cover_the_issue_list():
     assert len(back) == 8
     cfg = case_config(BatteryConfig(), back[0], "proposed")
     assert tuple(cfg.command) == (-0.2, 0.0, 0.0) and cfg.push.force[0] == 8.0 and cfg.push.duration == 0.7
+    # the swing pushes meet four strides (one start hid a touchdown rule's loss over onsets: section 29)
+    swing = [c for c in cases(BatteryConfig()) if c.group == "swing"]
+    assert len(swing) == 16
+    starts = sorted({c.push["start"] for c in swing})
+    assert len(starts) == 4 and min(b - a for a, b in zip(starts, starts[1:], strict=False)) > 2 * 0.24
+    assert all(c.overrides["duration"] >= c.push["start"] + 3.0 for c in swing)
+    with pytest.raises(Exception, match="swing_starts"):
+        BatteryConfig(swing_starts=()).validate()
+    BatteryConfig(groups=("torso",), swing_starts=()).validate()  # no swing group, no starts needed
 
 
 def test_battery_short_runs_and_writes(tmp_path, capsys):
@@ -103,7 +112,7 @@ def test_battery_estimator_column_and_agreement(monkeypatch):
     cfg = BatteryConfig.short(groups=("swing",), controllers=("standard", "proposed"), estimator="both",
                               noise_seeds=(0, 1, 2, 3))  # fmt: skip
     result = battery.run_battery(cfg, jobs=1)
-    cell = result["cases"]["swing fwd 10N +0ms"]
+    cell = result["cases"]["swing fwd 10N +0ms @3.00s"]
     assert cell["proposed"]["estimator"] == "truth" and cell["proposed"]["survived"]
     assert cell["proposed"]["kf"]["survived"] == [True, True, True, False]
     assert cell["proposed"]["kf_agrees"] == 3 and cell["standard"]["kf_agrees"] == 4

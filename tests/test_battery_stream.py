@@ -31,7 +31,7 @@ def test_battery_reports_a_raising_run_streams_and_resumes(tmp_path, fake_runs):
     result = run_battery(cfg, jobs=1, stream=stream)
     assert len(fake_runs) == 4 * 2
     bad = [name for name, cell in result["cases"].items() if "error" in cell["proposed"]]
-    assert bad == ["swing back 5N +0ms"]
+    assert bad == ["swing back 5N +0ms @3.00s"]
     assert result["cases"][bad[0]]["proposed"]["error"].startswith("RuntimeError: the stand-in fails here")
     assert result["totals"]["proposed"]["swing"] == {"passed": 3, "survived": 3, "total": 4}
     assert "ERROR" in battery_table(result)
@@ -43,5 +43,5 @@ def test_battery_reports_a_raising_run_streams_and_resumes(tmp_path, fake_runs):
     with pytest.raises(InputError, match="--resume"):
         run_battery(cfg, jobs=1, stream=stream)
     again = run_battery(cfg, jobs=1, stream=stream, resume=True)
-    assert sorted(fake_runs) == [("swing back 5N +0ms", "proposed"), ("swing back 5N +0ms", "standard")]
+    assert sorted(fake_runs) == [("swing back 5N +0ms @3.00s", "proposed"), ("swing back 5N +0ms @3.00s", "standard")]
     assert again["cases"] == result["cases"] and again["totals"] == result["totals"]

@@ -11,7 +11,7 @@ Groups of cases (issues 12 and 13; the targets are in docs/results.md):
   soak's weak case (23 of its 25 falls over 150 seeds followed a forward torso push, and walking backward 12 of
   45 such pushes of 7 N or more were fatal; docs/walking_diagnosis.md, section 25);
 * ``swing``: 0.2 s pushes on the right swing foot, released at touchdown (10 N forward at three onsets in the
-  swing, 5 N backward);
+  swing, 5 N backward), each in four strides (``swing_starts``);
 * ``terrain``: 1 cm boards, 2 cm boards and the paper's complex test (5/10 mm boards + 10 N backward on the
   torso for 0.7 s), over terrain seeds.
 
@@ -68,6 +68,11 @@ class BatteryConfig:
         push_duration_s: simulated time of a push case [s].
         onsets: torso-push onsets [s] (groups ``torso``, ``place`` and ``backward``); the default spreads four over
             one gait cycle (2 x 0.24 s).
+        swing_starts: earliest onsets of the swing pushes [s] (group ``swing``: each push meets the first right
+            swing after it, ``phase_delay`` into the step). The default's four are 0.6 s apart, so that each meets
+            a different stride: at the one start of 3.0 s the eighteenth session's touchdown rule lost one of
+            proposed's 60 swing-grid cells, over 20 starts it lost 21 of 60 10 N forward pushes
+            (docs/walking_diagnosis.md, section 29). Each case runs at least 3 s past its start.
         terrain_seeds: board-layout seeds of the terrain cases.
         terrain_duration: simulated time of a terrain case [s] (issue 13: 20).
         terrain_scale_with_robot: the terrain cases' boards (1 cm, 2 cm, the complex test's 5/10 mm) magnified by
@@ -88,6 +93,7 @@ class BatteryConfig:
     command_duration: float = 20.0
     push_duration_s: float = 8.0
     onsets: tuple[float, ...] = (3.0, 3.12, 3.24, 3.36)
+    swing_starts: tuple[float, ...] = (3.0, 3.6, 4.2, 4.8)
     terrain_seeds: tuple[int, ...] = tuple(range(10))
     terrain_duration: float = 20.0
     terrain_scale_with_robot: bool = False
@@ -101,7 +107,14 @@ class BatteryConfig:
     @classmethod
     def short(cls, **kw) -> BatteryConfig:
         """The CI version: one onset, one seed, 4-6 s runs (checks that every group runs, not the targets)."""
-        base = dict(command_duration=3.5, push_duration_s=5.0, onsets=(3.0,), terrain_seeds=(0,), terrain_duration=4.0)
+        base = dict(
+            command_duration=3.5,
+            push_duration_s=5.0,
+            onsets=(3.0,),
+            swing_starts=(3.0,),
+            terrain_seeds=(0,),
+            terrain_duration=4.0,
+        )
         base.update(kw)
         return cls(**base)
 
@@ -117,6 +130,10 @@ class BatteryConfig:
             raise InputError(f"estimator={self.estimator!r} but must be one of {ESTIMATOR_MODES}")
         if self.estimator != "truth" and not self.noise_seeds:
             raise InputError("noise_seeds is empty: the estimator needs at least one sensor-noise seed")
+        if "swing" in self.groups and not (
+            self.swing_starts and all(math.isfinite(float(x)) and float(x) >= 0 for x in self.swing_starts)
+        ):
+            raise InputError(f"swing_starts={self.swing_starts} but must be a non-empty tuple of finite times >= 0 [s]")
         for name in ("command_duration", "push_duration_s", "terrain_duration"):
             val = getattr(self, name)
             if not (math.isfinite(val) and val > 0):
@@ -175,11 +192,12 @@ def cases(config: BatteryConfig) -> list[Case]:
     if "swing" in config.groups:
         for label, force, delay in (("fwd 10N", (10.0, 0, 0), 0.0), ("fwd 10N", (10.0, 0, 0), 0.05),
                                     ("fwd 10N", (10.0, 0, 0), 0.1), ("back 5N", (-5.0, 0, 0), 0.0)):  # fmt: skip
-            out.append(
-                Case(f"swing {label} +{1000 * delay:.0f}ms", "swing", "swing-push",
-                     {"duration": config.push_duration_s},
-                     push={"force": force, "start": 3.0, "phase_delay": delay})
-            )  # fmt: skip
+            for start in config.swing_starts:
+                out.append(
+                    Case(f"swing {label} +{1000 * delay:.0f}ms @{start:.2f}s", "swing", "swing-push",
+                         {"duration": max(config.push_duration_s, start + 3.0)},
+                         push={"force": force, "start": start, "phase_delay": delay})
+                )  # fmt: skip
     if "terrain" in config.groups:
         for seed in config.terrain_seeds:
             kw = {"duration": config.terrain_duration, "seed": seed}
