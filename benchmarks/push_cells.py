@@ -13,7 +13,9 @@ Usage::
 override set (``field=value;sub.field=value``, as ``walk_terrain_seeds.make_config``; an empty item is the
 default config). ``torso`` runs the cases of ``walk_cases.py`` (walking 0.2 m/s; command cases report the
 largest distance from the controller's commanded path), ``swing`` the swing-push scenario (a push of the given
-magnitude and direction [deg] on the swing foot for 0.2 s, ``phase_delay`` after the step start), ``terrain``
+magnitude and direction [deg] on the swing foot for 0.2 s, ``phase_delay`` after the start of the first right
+swing after each ``--starts`` time: BRUCE's stride is about 0.46 s, so starts 0.2 s apart meet a new stride
+every second or third start; one start meets one stride), ``terrain``
 the boards. ``torso --loops "truth|kf|kf+nodelay|truth+delay|kf+ideal"`` runs each sensing loop
 (``walk_cases.loop_config``). One line per (overrides, mode): survived/total and each run's fall time.
 """

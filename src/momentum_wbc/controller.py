@@ -193,7 +193,12 @@ class ControllerConfig:
             simulated sensors that latency alone cost most of the forward-push cells while walking; even on truth
             the switch's one tick cost cells. The joint encoders see the foot at the ground when it gets there
             (docs/walking_diagnosis.md, section 28). On a step down to unseen lower ground the foot counts as
-            landed at the target's height, about when the timeout would have ended the step.
+            landed at the target's height, about when the timeout would have ended the step. Its cost (section
+            29): on truth 2 mm ends every step 4-6 ms before the touch (the foot descends at about 0.3 m/s), and a
+            swing foot pushed 10 N forward lands pitched with its toe alone; over 20 push onsets standard / com /
+            proposed walk 45 / 48 / 37 of 60 such pushes, against 60 / 60 / 58 with ``None``. Smaller heights
+            (0, 0.5 mm) or waiting for the whole foot gave those back only by losing the torso and sensor-loop
+            gains.
         stand_dcm_margin: after :meth:`BipedController.stop_walking`, the gait stands at a touchdown once the
             command has ramped to zero and the DCM is within this distance of the segment joining the feet
             [m]; otherwise it takes another step.

@@ -78,7 +78,11 @@ class GaitTrim:
 #: reproduces the table to 0.001 m/s and 0.1 mm; docs/walking_diagnosis.md, section 19). Standard and com learn
 #: the same to within 0.3 cm and 0.003 m/s stepping in place. ``turn_lateral`` was read off the per-step logs
 #: turning in place (-0.033 to -0.04 m/s at 0.5 rad/s); the tool's 20 s mean gives -0.060, with which the
-#: battery's two turning rows measure the same (2.6 and 4.0 cm).
+#: battery's two turning rows measure the same (2.6 and 4.0 cm). Measured with the switches' touchdown
+#: (``touchdown_height=None``); at the eighteenth session's encoders' touchdown the tool reads velocity (-0.157,
+#: -0.039, 0.029, 0.073), drift (0.0024, 0.0068, 0.0154, 0.0189). That trim (turn_lateral kept) walked every command
+#: cell of the battery but lost pushed cells (254 / 272 / 286 of 288 against 261 / 276 / 287), so it is not the
+#: default (docs/walking_diagnosis.md, section 29).
 BRUCE_GAIT_TRIM = GaitTrim(
     speeds=(-0.2, 0.0, 0.2, 0.3),
     velocity=(-0.127, -0.028, 0.015, 0.042),
