@@ -123,3 +123,25 @@ def test_battery_estimator_column_and_agreement(monkeypatch):
     assert "proposed kf" in text and "kf 3/4" in text and "28/32" in text
     with pytest.raises(Exception, match="estimator"):
         BatteryConfig(estimator="sometimes").validate()
+
+
+def test_battery_cli_takes_the_swing_starts(monkeypatch, tmp_path):
+    """``--swing-starts`` reaches ``BatteryConfig.swing_starts``; a bad list is refused by argparse."""
+    from momentum_wbc.sim import battery
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_run(cfg, **kw):
+        seen["cfg"] = cfg
+        raise Stop
+
+    monkeypatch.setattr(battery, "run_battery", fake_run)
+    with pytest.raises(Stop):
+        cli.main(["battery", "--groups", "swing", "--swing-starts", "3.0,3.5", "-q", "--out", str(tmp_path / "b")])
+    assert seen["cfg"].swing_starts == (3.0, 3.5)
+    assert sum(c.group == "swing" for c in cases(seen["cfg"])) == 8
+    with pytest.raises(SystemExit):
+        cli.main(["battery", "--swing-starts", "-1", "-q"])

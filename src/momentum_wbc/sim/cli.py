@@ -330,6 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=list_type("seeds", 0.0), metavar="N,...", help="terrain seeds (default: 0-9)")
     p.add_argument("--terrain-scaled", action="store_true",
                    help="terrain cases' boards magnified by the robot's length scale (x1.87 on G1)")  # fmt: skip
+    p.add_argument("--swing-starts", type=list_type("swing-starts", 0.0), metavar="T,...",
+                   help="swing pushes' earliest onsets [s], a stride each (default: 3.0,3.6,4.2,4.8)")  # fmt: skip
     p.add_argument("--estimator", choices=("truth", "kf", "both"), default="truth",
                    help="base state: truth, kf, or both side by side (default: truth)")  # fmt: skip
     p.add_argument("--noise-seeds", type=list_type("noise-seeds", 0.0), metavar="N,...",
@@ -699,6 +701,8 @@ def cmd_battery(args: argparse.Namespace) -> int:
         kw["terrain_scale_with_robot"] = True
     if getattr(args, "noise_seeds", None) is not None:
         kw["noise_seeds"] = tuple(int(s) for s in args.noise_seeds)
+    if getattr(args, "swing_starts", None) is not None:
+        kw["swing_starts"] = tuple(float(s) for s in args.swing_starts)
     cfg = BatteryConfig.short(**kw) if args.short else BatteryConfig(**kw)
     cfg.validate()
     executor = _executor_config(args)
