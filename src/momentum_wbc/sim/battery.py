@@ -69,8 +69,9 @@ class BatteryConfig:
         onsets: torso-push onsets [s] (groups ``torso``, ``place`` and ``backward``); the default spreads four over
             one gait cycle (2 x 0.24 s).
         swing_starts: earliest onsets of the swing pushes [s] (group ``swing``: each push meets the first right
-            swing after it, ``phase_delay`` into the step). The default's four are 0.6 s apart, so that each meets
-            a different stride: at the one start of 3.0 s the eighteenth session's touchdown rule lost one of
+            swing after it, ``phase_delay`` into the step). The default's four are 0.6 s apart, so that on BRUCE
+            (a 0.46 s stride) each meets a different stride; on a robot with a longer stride, give starts a stride
+            apart: at the one start of 3.0 s the eighteenth session's touchdown rule lost one of
             proposed's 60 swing-grid cells, over 20 starts it lost 21 of 60 10 N forward pushes
             (docs/walking_diagnosis.md, section 29). Each case runs at least 3 s past its start.
         terrain_seeds: board-layout seeds of the terrain cases.
