@@ -19,7 +19,9 @@ pytestmark = pytest.mark.skipif(not jit_available(), reason="numba not installed
 # With the gait's touchdown on the encoders (``touchdown_height``, eighteenth session) that long run grows the same
 # way from about 0.9 s, compiled against NumPy as two NumPy copies 1e-14 apart (9.3 and 19 N m at 1000 ticks,
 # 1e-5 and 1.7e-5 at 700; without it 3.4e-7 and 1.6e-7), so it keeps the switches' touchdown (the code of that
-# option is NumPy in both controllers); the 550-tick case runs the default.
+# option is NumPy in both controllers); the 550-tick case runs the default. The loop runs through eq 41's PD as
+# built (q_des one tick from the measured state): with kp_joint = kd_joint = 0 the two stay within 1.3e-6 N m
+# over the 1000 ticks at the default touchdown (docs/walking_diagnosis.md, section 29).
 CASES = {
     "proposed": (
         "proposed",
