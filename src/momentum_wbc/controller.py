@@ -772,14 +772,18 @@ class BipedController:
         p = robot.foot_pos[sw]
         self.swing.start(t, p, np.array(self._foot_target()), t + g.T)
 
+    def _target_ground(self) -> float:
+        """The ground height the swing target is built on (``config.swing_target_ground``), without its margin."""
+        g = self.gait
+        ground = float(g.stance_anchor[2])
+        return min(ground, g.swing_ground) if self.config.swing_target_ground == "lower" else ground
+
     def _foot_target(self) -> tuple[float, float, float]:
         """Foot-frame target such that the foot's contact-point centre lands on the planned foothold."""
         g = self.gait
         cx, cy, cz = self._foot_center_tuple
         c, s = math.cos(g.target_yaw), math.sin(g.target_yaw)
-        ground = float(g.stance_anchor[2])
-        if self.config.swing_target_ground == "lower":
-            ground = min(ground, g.swing_ground)
+        ground = self._target_ground()
         return (
             float(g.target[0]) - (c * cx - s * cy),
             float(g.target[1]) - (s * cx + c * cy),
@@ -868,9 +872,7 @@ class BipedController:
         step).
         """
         g, robot = self.gait, self.robot
-        ground = float(g.stance_anchor[2])
-        if self.config.swing_target_ground == "lower":
-            ground = min(ground, g.swing_ground)
+        ground = self._target_ground()
         st_idx = robot.foot_point_index[1 if sw == "right" else 0]
         ground += float(robot.point_pos[st_idx, 2].min()) - float(g.stance_anchor[2])
         idx = robot.foot_point_index[0 if sw == "right" else 1]
@@ -910,9 +912,7 @@ class BipedController:
             return False
         g, robot = self.gait, self.robot
         rows = self._foot_points[0 if g.swing_side == "right" else 1]
-        ground = float(g.stance_anchor[2])
-        if self.config.swing_target_ground == "lower":
-            ground = min(ground, g.swing_ground)
+        ground = self._target_ground()
         ground -= self.config.swing_ground_margin
         touching = [i for i in rows if contacts[i]]
         if not touching or len(touching) == len(rows):
